@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import tetherlib
-from tetherlib.equations import cartesian_from_spherical
+from tetherlib.core.equations import cartesian_from_spherical
 
 LP0, TENSION = 1.8332, 2.1891
 RTOL, ATOL = 1e-6, 1e-9

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import tetherlib
-from tetherlib import boundary
+from tetherlib import full_deployment as boundary
 
 L0 = tetherlib.INITIAL_LENGTH
 

@@ -8,7 +8,6 @@ downloads a browser. Screenshots go to ``test-artifacts/browser/``.
 
 import math
 import os
-import shutil
 import socket
 import subprocess
 import sys
@@ -142,7 +141,7 @@ def test_static_explorer_slider_shows_precomputed_point(browser, site):
     import papermill
 
     import tetherlib
-    from tetherlib import explorer
+    from tetherlib.studies import explorer
 
     defaults = {name: eval(spec["default"]) for name, spec in
                 papermill.inspect_notebook(str(ROOT / "book" / "05_explorer.ipynb")).items()}

@@ -2,7 +2,7 @@
 
 import pytest
 
-from tetherlib.chapters import check_parameters
+from tetherlib.studies.chapters import check_parameters
 
 
 def test_good_parameters_pass_silently():

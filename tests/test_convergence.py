@@ -1,4 +1,4 @@
-"""How much to trust the maps (tetherlib.convergence, book chapter 07_convergence).
+"""How much to trust the maps (tetherlib.studies.tolerance, stop_detection, attitude_step, initial_length; book chapter 07_convergence).
 
 Tolerance, stop detection, IP step and initial length: closed forms and
 synthetic sequences for the quadrature and extrapolation helpers; the paper's
@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib import FULL, STOPPED, paper
+from tetherlib import FULL, STOPPED
 from tetherlib import convergence as cv
 from tetherlib.maps import DeploymentMap
+from tetherlib.studies import paper
 
 ROW_3 = paper.TABLE_1[2].nondimensional  # 100 mN, 17.5 kg, 5 m/s
 ROW_6 = paper.TABLE_1[5].nondimensional  # 50 mN, 17.5 kg, 4 m/s (printed twice)

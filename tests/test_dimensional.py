@@ -1,4 +1,4 @@
-"""Section V: parameter ranges and the dimensional check of Eq. (7) (tetherlib.dimensional)."""
+"""Section V: parameter ranges and the dimensional check of Eq. (7) (tetherlib.studies.nondimensional)."""
 
 import math
 
@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib import dimensional, equations
-from tetherlib.paper import GRID_LP0, GRID_TENSION, TABLE_1
-from tetherlib.stepper import FULL, STOPPED
+from tetherlib.core import equations
+from tetherlib.core.stepper import FULL, STOPPED
+from tetherlib.studies import nondimensional as dimensional
+from tetherlib.studies.paper import GRID_LP0, GRID_TENSION, TABLE_1
 
 
 def test_ranges_match_the_paper():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib import explorer
+from tetherlib.studies import explorer
 
 
 def decode(text):

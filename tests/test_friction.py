@@ -1,4 +1,4 @@
-"""Velocity-dependent deployer friction T = T₀ + k L̇² (chapter 08_friction, tetherlib.friction)."""
+"""Velocity-dependent deployer friction T = T₀ + k L̇² (chapter 08_friction, tetherlib.studies.friction)."""
 
 import json
 import math
@@ -11,7 +11,8 @@ from scipy.integrate import solve_ivp
 from scipy.special import lambertw
 
 import tetherlib
-from tetherlib import cli, friction, paper
+from tetherlib import cli
+from tetherlib.studies import friction, paper
 
 L0 = tetherlib.INITIAL_LENGTH
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib.equations import cartesian_from_spherical, rhs, rhs_cartesian
+from tetherlib.core.equations import cartesian_from_spherical, rhs, rhs_cartesian
 
 
 def test_constants_reproduce_eq8():
@@ -17,8 +17,8 @@ def test_constants_reproduce_eq8():
 
 
 def test_nomenclature_G_and_Me_do_not_reproduce_eq8():
-    # The reason the library uses μ = g R_e² (see tetherlib.constants).
-    from tetherlib.constants import EARTH_MASS_PAPER_KG, NEWTON_G_PAPER
+    # The reason the library uses μ = g R_e² (see tetherlib.core.constants).
+    from tetherlib.core.constants import EARTH_MASS_PAPER_KG, NEWTON_G_PAPER
     omega = tetherlib.orbital_rate(1200e3, mu_m3ps2=NEWTON_G_PAPER * EARTH_MASS_PAPER_KG)
     assert round(3000 * omega**2, 7) != 0.0027482
 

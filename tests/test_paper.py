@@ -2,10 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import TABLE_1
 
 import tetherlib
-
-from conftest import TABLE_1
 
 
 @pytest.mark.parametrize("tension_mN, mass_kg, speed_mps, paper_ad, paper_pfd", TABLE_1)

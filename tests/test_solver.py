@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 import tetherlib
 from tetherlib import FAILED, FULL, STOPPED
-from tetherlib.equations import jacobi_integral, jacobi_integral_cartesian
+from tetherlib.core.equations import jacobi_integral, jacobi_integral_cartesian
 
 FORMS = ["cartesian", "spherical"]
 
@@ -127,7 +127,7 @@ def test_agreement_with_scipy_solve_ivp(formulation):
 
 
 def _cartesian_reference(lp0, tension, pitch_deg, roll_deg, initial_length):
-    from tetherlib.equations import cartesian_from_spherical
+    from tetherlib.core.equations import cartesian_from_spherical
 
     def f(t, s):
         x, y, z, vx, vy, vz = s

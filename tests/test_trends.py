@@ -1,4 +1,4 @@
-"""Section IV generators (tetherlib.trends): Table 1 counts, trends, symmetries, the ode45 re-implementation."""
+"""Section IV generators (tetherlib.studies.dimensional_trends, attitude_symmetry, ode45): Table 1 counts, trends, symmetries, the ode45 re-implementation."""
 
 import dataclasses
 import math
@@ -8,7 +8,7 @@ import pytest
 
 import tetherlib
 from tetherlib import trends
-from tetherlib.paper import TABLE_1
+from tetherlib.studies.paper import TABLE_1
 
 
 def test_table_1_pfd_is_the_printed_count():

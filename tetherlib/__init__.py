@@ -1,27 +1,29 @@
 """tetherlib: deployment of tethered satellite systems (Mantri, Mazzoleni & Padgett).
 
-Layers, lowest first: :mod:`~tetherlib.constants` → :mod:`~tetherlib.equations`
-(numba kernels) → :mod:`~tetherlib.stepper` (Dormand–Prince with events) →
-:mod:`~tetherlib.maps` (one deployment map) → :mod:`~tetherlib.sweeps` (grids
-of maps, cached) → studies (:mod:`~tetherlib.paper`, :mod:`~tetherlib.trends`,
-:mod:`~tetherlib.dimensional`, :mod:`~tetherlib.case_studies`,
-:mod:`~tetherlib.boundary`, :mod:`~tetherlib.convergence`,
-:mod:`~tetherlib.friction`, :mod:`~tetherlib.design`,
-:mod:`~tetherlib.dispersion`), :mod:`~tetherlib.plotting`,
-:mod:`~tetherlib.explorer` → :mod:`~tetherlib.cli` and the book.
+Three floors, each importing only from the floors below it:
+
+* :mod:`tetherlib.core` — the kernels: float-only numba code on tuples (constants,
+  the equations of motion, the Dormand–Prince stepper with its event location,
+  the attitude grid and its symmetries, the parallel batch loop).  It imports
+  nothing else of tetherlib; other engines compile from it.
+* the library, at the package top — the validated public API a mission designer
+  imports: nondimensional parameters (:mod:`~tetherlib.parameters`), maps
+  (:mod:`~tetherlib.maps`), trajectories (:mod:`~tetherlib.trajectory`), sweeps
+  and their cache (:mod:`~tetherlib.sweeps`, :mod:`~tetherlib.cache`), the
+  full-deployment law (:mod:`~tetherlib.full_deployment`), the design tool
+  (:mod:`~tetherlib.design`), plotting (:mod:`~tetherlib.plotting`) and the CLI
+  (:mod:`~tetherlib.cli`).
+* :mod:`tetherlib.studies` — the generators behind the book's chapters, one
+  module per thing studied.
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
-from . import chapters
-from .boundary import full_deployment_speed, onset_speed
-from .constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
-from .equations import polar_final_length
-from .grid import attitude_grid
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, DeploymentMap, deploy_attitudes, deployment_map
-from .parameters import (effective_mass, orbital_rate, to_dimensional, to_nondimensional,
-                         to_nondimensional_drag)
-from .stepper import FAILED, FULL, STOPPED
+from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
+from .core.stepper import FAILED, FULL, STOPPED
+from .full_deployment import full_deployment_speed, onset_speed, polar_final_length
+from .maps import DEFAULT_ATOL, DEFAULT_RTOL, DeploymentMap, attitude_grid, deploy_attitudes, deployment_map
+from .parameters import effective_mass, orbital_rate, to_dimensional, to_nondimensional, to_nondimensional_drag
 from .sweeps import Sweep, log_values, sweep
 from .trajectory import Trajectory, trajectory
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from . import __version__
 from ._validation import check_number, check_positive
-from .constants import INITIAL_LENGTH
+from .core.constants import INITIAL_LENGTH
 from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
 from .parameters import effective_mass, to_nondimensional, to_nondimensional_drag
 

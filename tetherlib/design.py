@@ -3,7 +3,7 @@
 A mission (altitude h, tether length L_f) and the ranges a designer can build —
 deployer friction T₀, effective mass m̄ (or the end-body masses) and separation
 speed L̇₀ — define a box of (L̃′₀, T̃₀) through Eq. (7).  By
-:func:`tetherlib.boundary.full_deployment_speed` a configuration deploys fully
+:func:`tetherlib.full_deployment.full_deployment_speed` a configuration deploys fully
 from every IP of the paper's grid (100 % PFD) iff
 
     L̃′₀ ≥ √((1 − L₀)(1 + L₀ + 2T̃₀)),   L̃′₀ = L̇₀/(Ω L_f),  T̃₀ = T₀/(m̄ L_f Ω²),
@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
-from .boundary import full_deployment_speed
-from .constants import INITIAL_LENGTH
+from .core.constants import INITIAL_LENGTH
+from .full_deployment import full_deployment_speed
 from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
 from .parameters import effective_mass, orbital_rate, to_nondimensional
 
@@ -95,7 +95,7 @@ def tension_limit(lp0, margin=0.0, initial_length=INITIAL_LENGTH):
     """Largest T̃₀ whose margin at separation speed L̃′₀ is at least ``margin`` (negative: none).
 
     T̃₀,max = ((1 − ε)² L̃′₀²/(1 − L₀) − 1 − L₀) / (2(1 + ε)); with ε = 0 this is
-    :func:`tetherlib.boundary.full_deployment_tension`.
+    :func:`tetherlib.full_deployment.full_deployment_tension`.
     """
     lp0 = check_positive("lp0", lp0)
     margin = _required_margin(margin)

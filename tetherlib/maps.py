@@ -10,12 +10,12 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
 
-from ._validation import check_number, check_positive, check_tolerances, check_whole
-from .constants import INITIAL_LENGTH
-from .grid import attitude_grid, reduce_grid
-from .stepper import FAILED, FULL, STOPPED, deploy
+from ._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
+from .core.batch import deploy_many
+from .core.constants import INITIAL_LENGTH
+from .core.grid import attitude_angles, reduce_grid
+from .core.stepper import FAILED, FULL, STOPPED
 
 DEFAULT_RTOL = 1e-8
 """Default relative tolerance (converged: see ``tests/test_convergence.py`` and the book)."""
@@ -25,25 +25,9 @@ DEFAULT_MAX_STEPS = 100_000
 """Default limit of step attempts per trajectory."""
 
 
-@njit(parallel=True, cache=True)
-def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps):
-    """Integrate many independent deployments in parallel (``prange`` over trajectories).
-
-    Trajectory ``k`` uses parameter set ``task_parameter[k]`` (an index into
-    ``lp0``, ``tension``, ``drag``) and the IP ``(task_pitch[k], task_roll[k])`` in
-    radians; results go to ``final_length[k]``, ``outcome[k]``, ``steps[k]``.  ``event_checks``
-    is 0 for the library's event search (see :func:`tetherlib.stepper.deploy`).
-    """
-    no_times = np.empty(0)
-    no_states = np.empty((0, 6))
-    for k in prange(task_parameter.shape[0]):
-        p = task_parameter[k]
-        result = deploy(lp0[p], tension[p], drag[p], task_pitch[k], task_roll[k], initial_length,
-                        rtol, atol, math.inf, max_steps, cartesian, event_checks, no_times, no_states)
-        final_length[k] = result[0]
-        outcome[k] = result[1]
-        steps[k] = result[2]
+def attitude_grid(step_deg=5.0):
+    """IP angles θ₀ (or φ₀) in degrees from −90 to 90 inclusive in steps of ``step_deg`` (a divisor of 90)."""
+    return attitude_angles(check_step_deg(step_deg))
 
 
 FORMULATIONS = ("cartesian", "spherical")
@@ -103,8 +87,8 @@ class DeploymentMap:
     final_length : ndarray, shape (len(pitch_deg), len(roll_deg))
         L̃ at the end of each run (1 = full deployment, NaN = failed).
     outcome : ndarray of int8
-        :data:`~tetherlib.stepper.STOPPED`, :data:`~tetherlib.stepper.FULL` or
-        :data:`~tetherlib.stepper.FAILED` per IP.
+        :data:`~tetherlib.core.stepper.STOPPED`, :data:`~tetherlib.core.stepper.FULL` or
+        :data:`~tetherlib.core.stepper.FAILED` per IP.
     steps : ndarray of int
         Accepted integration steps per IP.
     rtol, atol, initial_length : float
@@ -195,7 +179,7 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         rest by symmetry; ``False`` integrates every IP (for testing).
     formulation : {"cartesian", "spherical"}
         Which of the two equivalent forms of the model to integrate (see
-        :mod:`tetherlib.equations`); both give the same map to the tolerance.
+        :mod:`tetherlib.core.equations`); both give the same map to the tolerance.
 
     Returns
     -------
@@ -235,7 +219,7 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     Returns
     -------
     final_length, outcome : ndarray
-        One entry per initial position (NaN and :data:`~tetherlib.stepper.FAILED` for failed runs).
+        One entry per initial position (NaN and :data:`~tetherlib.core.stepper.FAILED` for failed runs).
     """
     from ._validation import check_array
 

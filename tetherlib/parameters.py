@@ -11,7 +11,7 @@ Eq. (7) folds them into
 import math
 
 from ._validation import check_number, check_positive
-from .constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
+from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
 
 
 def orbital_rate(altitude_m, mu_m3ps2=EARTH_MU_M3PS2, earth_radius_m=EARTH_RADIUS_M):

@@ -57,7 +57,7 @@ def plot_attitude_map(ax, result, style="paper"):
 
     ``style="paper"``: six gray shades; ``"perceptual"``: continuous colour map of L̃ in %.
     """
-    from .stepper import FULL
+    from .core.stepper import FULL
 
     xlabel, ylabel = r"initial roll $\phi_0$ (deg)", r"initial pitch $\theta_0$ (deg)"
     percent = 100.0 * result.final_length

@@ -14,10 +14,10 @@ from tqdm.auto import tqdm
 
 from . import cache as disk_cache
 from ._validation import check_array, check_number
-from .constants import INITIAL_LENGTH
-from .grid import attitude_grid, reduce_grid
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, check_options, integrate_reduced
-from .stepper import FAILED, FULL
+from .core.constants import INITIAL_LENGTH
+from .core.grid import reduce_grid
+from .core.stepper import FAILED, FULL
+from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, integrate_reduced
 
 TRAJECTORIES_PER_CHUNK = 60_000
 

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validation import check_attitude, check_whole
-from .constants import INITIAL_LENGTH
+from .core.constants import INITIAL_LENGTH
+from .core.stepper import deploy
 from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, check_options, check_pair
-from .stepper import deploy
 
 
 @dataclass(frozen=True)

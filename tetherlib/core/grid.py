@@ -15,12 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_step_deg
 
-
-def attitude_grid(step_deg=5.0):
-    """IP angles in degrees from −90 to 90 inclusive in steps of ``step_deg`` (a divisor of 90)."""
-    step_deg = check_step_deg(step_deg)
+def attitude_angles(step_deg):
+    """IP angles in degrees from −90 to 90 inclusive in steps of ``step_deg`` (unchecked: a divisor of 90)."""
     count = int(round(90.0 / step_deg))
     return np.linspace(-90.0, 90.0, 2 * count + 1)
 

@@ -25,12 +25,12 @@ import anywidget
 import numpy as np
 import traitlets
 
-from ._validation import check_step_deg, check_whole
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from .._validation import check_step_deg, check_whole
+from ..core.stepper import FAILED, FULL
+from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from ..plotting import deployment_shade
+from ..sweeps import log_values, sweep
 from .paper import LOG_LP0_RANGE, LOG_TENSION_RANGE, log_maps
-from .plotting import deployment_shade
-from .stepper import FAILED, FULL
-from .sweeps import log_values, sweep
 
 FULL_CODE = 200
 FAILED_CODE = 255
@@ -271,7 +271,7 @@ def static_explorer(points=16, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATO
     """
     lp0_values, tension_values = explorer_points(points)
     grid = sweep(lp0_values, tension_values, step_deg, rtol, atol, keep_maps=True, progress=progress)
-    from .stepper import STOPPED
+    from ..core.stepper import STOPPED
 
     outcome = np.where(np.isnan(grid.final_length), FAILED,
                        np.where(grid.final_length >= 1.0, FULL, STOPPED))
@@ -326,7 +326,7 @@ class LiveExplorer:
         self._update()
 
     def _from_dimensional(self, _button=None):
-        from .parameters import to_nondimensional
+        from ..parameters import to_nondimensional
 
         values = {name: control.value for name, control in self.inputs.items()}
         try:

@@ -31,8 +31,6 @@ import math
 
 from numba import njit
 
-from ._validation import check_number, check_positive
-
 # Below this |cos φ| the tether is along the orbit normal to within rounding:
 # cos(float(π/2)) = 6.1e-17 is the float's distance from π/2, not physics.
 _POLE_COS = 1e-15
@@ -116,20 +114,6 @@ def jacobi_integral(state, tension):
     kinetic = 0.5 * (length_rate**2 + length**2 * (pitch_rate**2 * cos_roll**2 + roll_rate**2))
     return (kinetic - 1.5 * length**2 * cos_pitch**2 * cos_roll**2
             + 0.5 * length**2 * sin_roll**2 + tension * length)
-
-
-def polar_final_length(lp0, tension, initial_length):
-    """Closed-form final length for φ₀ = ±90° (tether along the orbit normal), constant tension.
-
-    With φ ≡ ±π/2 and φ′ ≡ 0, Eq. (4) reduces to L″ = −L − T̃₀, so
-    L(t) = −T̃₀ + (L₀ + T̃₀) cos t + L̃′₀ sin t and L′ first vanishes where
-    L = −T̃₀ + √((L₀ + T̃₀)² + L̃′₀²).  The deployment is full if that reaches 1.
-    """
-    lp0 = check_positive("lp0", lp0)
-    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
-    initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
-    peak = -tension + math.hypot(initial_length + tension, lp0)
-    return min(peak, 1.0)
 
 
 def jacobi_integral_cartesian(state, tension):

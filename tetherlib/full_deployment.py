@@ -18,7 +18,7 @@ Two facts of the model (Eqs. 4–6) fix the upper boundary in closed form.
 
       J = ½(L′² + L²θ′²cos²φ + L²φ′²) − (3/2)L²cos²θcos²φ + ½L²sin²φ + T̃₀L
 
-  is conserved (:func:`tetherlib.equations.jacobi_integral`).  Its potential
+  is conserved (:func:`tetherlib.core.equations.jacobi_integral`).  Its potential
   per L², u = −(3/2)cos²θcos²φ + ½sin²φ, lies in [−3/2, ½] with ½ only on the
   pole: other IPs have energy to spare, but their angular motion can take some of
   it, so that they deploy further is measured, not proven (:func:`energy_budget`).
@@ -34,13 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_attitude, check_array, check_number, check_positive, check_step_deg
-from .constants import INITIAL_LENGTH
-from .equations import jacobi_integral_cartesian
-from .grid import attitude_grid, reduce_grid
-from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, check_options, deploy_many,
-                   deployment_map)
-from .stepper import FULL
+from ._validation import check_array, check_attitude, check_number, check_positive, check_step_deg
+from .core.batch import deploy_many
+from .core.constants import INITIAL_LENGTH
+from .core.equations import jacobi_integral_cartesian
+from .core.grid import reduce_grid
+from .core.stepper import FULL
+from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, deployment_map
 from .trajectory import trajectory
 
 
@@ -526,3 +526,17 @@ def snap_percentages(grid, tolerance=1e-9):
 
     return dataclasses.replace(grid, average_deployment=snap(grid.average_deployment),
                                full_deployment=snap(grid.full_deployment))
+
+
+def polar_final_length(lp0, tension, initial_length):
+    """Closed-form final length for φ₀ = ±90° (tether along the orbit normal), constant tension.
+
+    With φ ≡ ±π/2 and φ′ ≡ 0, Eq. (4) reduces to L″ = −L − T̃₀, so
+    L(t) = −T̃₀ + (L₀ + T̃₀) cos t + L̃′₀ sin t and L′ first vanishes where
+    L = −T̃₀ + √((L₀ + T̃₀)² + L̃′₀²).  The deployment is full if that reaches 1.
+    """
+    lp0 = check_positive("lp0", lp0)
+    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
+    initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
+    peak = -tension + math.hypot(initial_length + tension, lp0)
+    return min(peak, 1.0)

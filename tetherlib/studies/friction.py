@@ -31,7 +31,7 @@ is the last of the grid to deploy fully, so this is the speed of 100 % PFD on
 any grid containing φ₀ = ±90° (measured in the tests and the book chapter
 ``08_friction``, with and without drag).
 
-The Jacobi integral J (:func:`tetherlib.equations.jacobi_integral`, with T̃₀)
+The Jacobi integral J (:func:`tetherlib.core.equations.jacobi_integral`, with T̃₀)
 is no longer conserved: dJ/dt̃ = −k̃ L̃′³ (:func:`energy_balance`).
 """
 
@@ -41,11 +41,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ._validation import check_array, check_number, check_positive
-from .constants import INITIAL_LENGTH
-from .equations import jacobi_integral
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from .parameters import orbital_rate, to_nondimensional, to_nondimensional_drag
+from .._validation import check_array, check_number, check_positive
+from ..core.constants import INITIAL_LENGTH
+from ..core.equations import jacobi_integral
+from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from ..parameters import orbital_rate, to_nondimensional, to_nondimensional_drag
 
 
 def _series_or(x, series, direct, threshold=0.05):
@@ -239,7 +239,7 @@ class DragRow:
 
     Attributes
     ----------
-    configuration : tetherlib.paper.Configuration
+    configuration : tetherlib.studies.paper.Configuration
         The configuration (its T₀ is the constant part of the friction).
     lp0, tension : float
         (L̃′₀, T̃₀), Eq. (7).
@@ -278,8 +278,8 @@ def configurations_with_drag(configurations, crossover_speed_mps=5.0, step_deg=5
 
     Parameters
     ----------
-    configurations : sequence of tetherlib.paper.Configuration
-        E.g. :data:`tetherlib.paper.TABLE_1`.
+    configurations : sequence of tetherlib.studies.paper.Configuration
+        E.g. :data:`tetherlib.studies.paper.TABLE_1`.
     crossover_speed_mps : float
         v*, m/s (> 0): the speed at which the speed-dependent friction equals T₀.
     step_deg, rtol, atol : float

@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from .parameters import to_nondimensional
-from .sweeps import log_values, sweep
+from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from ..parameters import to_nondimensional
+from ..sweeps import log_values, sweep
 
 SECTION_IV_ALTITUDE_M = 1200e3
 """Section IV mission: h = 1200 km."""

@@ -245,7 +245,7 @@ def _locate_sampled_event(y, q, cartesian, checks, rate_new, excess_new):
 
     ``checks = 1`` is a detector that compares the sign at the step ends only, as MATLAB's ``ode45``
     does: it steps over a stop where L′ dips below 0 and recovers inside one step.  For studies of
-    such detectors (:mod:`tetherlib.convergence`); the library itself searches every step.
+    such detectors (:mod:`tetherlib.studies.tolerance`, `…stop_detection`, `…attitude_step` and `…initial_length`); the library itself searches every step.
     """
     left_sigma, left_rate = 0.0, _event_value(y, 0, cartesian)
     for j in range(1, checks + 1):
@@ -283,8 +283,8 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     max_steps : int
         Largest number of step attempts before the run is declared failed.
     cartesian : bool
-        Integrate :func:`~tetherlib.equations.rhs_cartesian` (True) or the paper's
-        Eqs. (4)–(6), :func:`~tetherlib.equations.rhs` (False).
+        Integrate :func:`~tetherlib.core.equations.rhs_cartesian` (True) or the paper's
+        Eqs. (4)–(6), :func:`~tetherlib.core.equations.rhs` (False).
     event_checks : int
         0 (the library): every step is searched for the stop, including a dip of L′ below 0
         inside the step.  n ≥ 1: emulate a detector that checks the sign of L′ only at n

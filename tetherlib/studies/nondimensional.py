@@ -29,12 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._validation import (check_attitude, check_array, check_number,
-                          check_positive, check_tolerances, check_whole)
-from .constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
-from .parameters import orbital_rate, to_nondimensional
-from .boundary import full_deployment_speed
-from .stepper import FAILED, FULL, STOPPED
+from .._validation import check_array, check_attitude, check_number, check_positive, check_tolerances, check_whole
+from ..core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
+from ..core.stepper import FAILED, FULL, STOPPED
+from ..full_deployment import full_deployment_speed
+from ..parameters import orbital_rate, to_nondimensional
 
 PAPER_RANGES = dict(altitude_m=(300e3, 1200e3), length_m=(100.0, 10_000.0), tension_N=(0.050, 0.200),
                     mass_kg=(10.0, 17.5), speed_mps=(3.0, 6.0))
@@ -166,7 +165,7 @@ def polar_threshold(tension, initial_length=INITIAL_LENGTH):
     """Smallest L̃′₀ that fully deploys the IP on the orbit normal (φ₀ = ±90°): the closed form
     √((1 + T̃₀)² − (L̃₀ + T̃₀)²) ≈ √(1 + 2T̃₀), where AD and PFD reach 100 % in Figs. 12–15.
 
-    The same law as :func:`tetherlib.boundary.full_deployment_speed` (derived and verified in the
+    The same law as :func:`tetherlib.full_deployment.full_deployment_speed` (derived and verified in the
     chapter "Where full deployment begins"), under the name this chapter uses.
     """
     return full_deployment_speed(tension, initial_length)
@@ -293,7 +292,7 @@ class DimensionalMap:
     final_length : ndarray
         L/L_f at the terminal event (1 for full deployment, NaN if the run failed).
     outcome : ndarray of int8
-        :data:`~tetherlib.stepper.STOPPED`, :data:`~tetherlib.stepper.FULL` or :data:`~tetherlib.stepper.FAILED`.
+        :data:`~tetherlib.core.stepper.STOPPED`, :data:`~tetherlib.core.stepper.FULL` or :data:`~tetherlib.core.stepper.FAILED`.
     final_time_s : ndarray
         Time of the terminal event, s.
     evaluations : int

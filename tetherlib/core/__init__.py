@@ -1,0 +1,12 @@
+"""The kernels: float-only numba functions on tuples, no heap allocation, no units, no validation.
+
+* :mod:`~tetherlib.core.constants` — physical constants and the default L̃(0);
+* :mod:`~tetherlib.core.equations` — the equations of motion (Eqs. 4–6 and their
+  rotating-frame Cartesian form) and the Jacobi integral;
+* :mod:`~tetherlib.core.stepper` — Dormand–Prince 5(4) with terminal events located
+  on its dense output;
+* :mod:`~tetherlib.core.grid` — the grid of initial positions and its symmetries;
+* :mod:`~tetherlib.core.batch` — many trajectories in parallel (``prange``).
+
+Nothing here imports the rest of tetherlib; the validated API is at the package top.
+"""

@@ -1,0 +1,33 @@
+"""Many independent deployments in parallel: the kernel behind every map and sweep.
+
+One ``prange`` loop over trajectories, each a call of :func:`tetherlib.core.stepper.deploy`;
+numba spreads them over the machine's cores.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .stepper import deploy
+
+
+@njit(parallel=True, cache=True)
+def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
+                rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps):
+    """Integrate many independent deployments in parallel (``prange`` over trajectories).
+
+    Trajectory ``k`` uses parameter set ``task_parameter[k]`` (an index into
+    ``lp0``, ``tension``, ``drag``) and the IP ``(task_pitch[k], task_roll[k])`` in
+    radians; results go to ``final_length[k]``, ``outcome[k]``, ``steps[k]``.  ``event_checks``
+    is 0 for the library's event search (see :func:`tetherlib.core.stepper.deploy`).
+    """
+    no_times = np.empty(0)
+    no_states = np.empty((0, 6))
+    for k in prange(task_parameter.shape[0]):
+        p = task_parameter[k]
+        result = deploy(lp0[p], tension[p], drag[p], task_pitch[k], task_roll[k], initial_length,
+                        rtol, atol, math.inf, max_steps, cartesian, event_checks, no_times, no_states)
+        final_length[k] = result[0]
+        outcome[k] = result[1]
+        steps[k] = result[2]

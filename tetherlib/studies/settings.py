@@ -1,0 +1,59 @@
+"""Settings and input checks shared by the numerical studies (tolerance, stop detection, IP step, L(0)).
+
+The paper used MATLAB's ``ode45`` and states no tolerances; its defaults and the tightest
+tolerances of the book's ladder are named here once.
+"""
+
+import math
+
+from .._validation import check_array, check_number
+from ..maps import (
+    FORMULATIONS,
+)
+
+ODE45_RTOL = 1e-3
+"""MATLAB ``ode45``'s default relative tolerance (RelTol)."""
+
+
+ODE45_ATOL = 1e-6
+"""MATLAB ``ode45``'s default absolute tolerance (AbsTol)."""
+
+
+ODE45_REFINE = 4
+"""MATLAB ``ode45``'s default Refine: output points per step (the step end and 3 interpolated points)."""
+
+
+TIGHTEST_RTOL = 1e-11
+"""Tightest relative tolerance of the default ladder (the reference of :func:`tolerance_study`)."""
+
+
+TIGHTEST_ATOL = 1e-13
+"""Absolute tolerance paired with :data:`TIGHTEST_RTOL` (the floor of the ladder's absolute tolerances)."""
+
+
+TRANSITION_POINTS = ((0.2, 0.1), (1.1, 0.8), (2.0, 2.0), (10.0, 50.0))
+"""(L̃′₀, T̃₀) points of the book's 30 × 30 grid (Figs. 12–13) inside the transition (0 < PFD < 100 %),
+from its low-left to its high-right end."""
+
+
+def _check_positive_finite(name, value):
+    """A finite number > 0 (one-line ValueError otherwise)."""
+    return check_number(name, value, 0.0, math.inf, low_open=True, high_open=True)
+
+
+def _check_formulations(formulations):
+    if isinstance(formulations, str):
+        formulations = (formulations,)
+    formulations = tuple(formulations)
+    if not formulations or any(f not in FORMULATIONS for f in formulations):
+        raise ValueError(f"formulations must be a non-empty sequence of {', '.join(FORMULATIONS)}, "
+                         f"got {formulations!r}")
+    return formulations
+
+
+def _check_configurations(lp0, tension):
+    lp0 = check_array("lp0", lp0, 0.0, math.inf, low_open=True, high_open=True)
+    tension = check_array("tension", tension, 0.0, math.inf, high_open=True)
+    if lp0.size != tension.size:
+        raise ValueError(f"lp0 and tension must have the same length, got {lp0.size} and {tension.size}")
+    return lp0, tension
