@@ -38,6 +38,13 @@ def test_predict_table_1_row():
     masses = run("predict", "--altitude-km", "1200", "--length-km", "2.85", "--tension-mN", "100",
                  "--masses-kg", "35", "35", "--speed-mps", "5", "--json")
     assert json.loads(masses.stdout)["average_deployment"] == report["average_deployment"]
+    # Time to the event: orbits × the orbital period 2π √((R_e + h)³ / (g R_e²)) in minutes.
+    period_min = 2 * np.pi * np.sqrt((6378e3 + 1200e3) ** 3 / (9.8 * 6378e3**2)) / 60
+    for key in ("min", "median", "max"):
+        assert report["duration_min"][key] == pytest.approx(report["duration_orbits"][key] * period_min, rel=1e-12)
+    # The polar IPs stop first, at tan t = L'0 / (L0 + T0) (closed form of Eq. 4 on the orbit normal).
+    polar = np.arctan2(report["lp0"], report["initial_length"] + report["tension"]) / (2 * np.pi)
+    assert report["duration_orbits"]["min"] == pytest.approx(polar, rel=1e-7)
 
 
 def test_predict_text_names_worst_and_best():

@@ -11,7 +11,7 @@ from . import __version__
 from ._validation import check_number, check_positive
 from .core.constants import INITIAL_LENGTH
 from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
-from .parameters import effective_mass, to_nondimensional, to_nondimensional_drag
+from .parameters import effective_mass, orbital_rate, to_nondimensional, to_nondimensional_drag
 
 DESCRIPTION = """\
 Predict how far a tethered satellite deploys (Mantri, Mazzoleni & Padgett).
@@ -96,9 +96,25 @@ def _map_report(result, step_deg):
         "failed": result.failed_count,
         "worst_ip": {"pitch_deg": worst[0], "roll_deg": worst[1], "final_length": worst[2]},
         "best_ip": {"pitch_deg": best[0], "roll_deg": best[1], "final_length": best[2]},
+        "duration_orbits": _spread(result.duration / (2 * math.pi)),
+        "end_libration": {"pitch_rate_max": _finite_max(np.abs(result.end_pitch_rate)),
+                          "roll_rate_max": _finite_max(np.abs(result.end_roll_rate))},
         "step_deg": step_deg, "rtol": result.rtol, "atol": result.atol,
         "initial_length": result.initial_length,
     }
+
+
+def _finite_max(values):
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else math.nan
+
+
+def _spread(values):
+    """min / median / max of the finite entries (time to the terminal event over the IPs)."""
+    finite = values[np.isfinite(values)]
+    if not finite.size:
+        return {"min": math.nan, "median": math.nan, "max": math.nan}
+    return {"min": float(finite.min()), "median": float(np.median(finite)), "max": float(finite.max())}
 
 
 def _print_report(report):
@@ -112,6 +128,11 @@ def _print_report(report):
         ip = report[key]
         print(f"{label:>5} attitude: pitch {ip['pitch_deg']:+.1f} deg, roll {ip['roll_deg']:+.1f} deg "
               f"-> {100 * ip['final_length']:.2f} % deployed")
+    spread = report["duration_orbits"]
+    line = f"time to stop or full length: {spread['min']:.3f} to {spread['max']:.3f} orbits"
+    if "duration_min" in report:
+        line += f" ({report['duration_min']['min']:.1f} to {report['duration_min']['max']:.1f} min)"
+    print(line)
 
 
 def _run_map(args):
@@ -141,6 +162,8 @@ def _run_predict(args):
     result = deployment_map(lp0, tension, args.step_deg, args.rtol, args.atol, drag=drag,
                             initial_length=args.initial_length, formulation=args.formulation)
     report = _map_report(result, args.step_deg)
+    minutes = 2 * math.pi / orbital_rate(args.altitude_km * 1e3) / 60.0
+    report["duration_min"] = {key: value * minutes for key, value in report["duration_orbits"].items()}
     report["inputs"] = {"altitude_km": args.altitude_km, "length_km": args.length_km,
                         "tension_mN": args.tension_mN, "effective_mass_kg": mass,
                         "speed_mps": args.speed_mps, "drag_kgpm": args.drag_kgpm}

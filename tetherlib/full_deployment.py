@@ -350,7 +350,8 @@ def threshold_map(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *
         outcome = np.empty(count, dtype=np.int8)
         steps = np.empty(count, dtype=np.int64)
         deploy_many(speeds, np.full(count, tension), np.zeros(count), np.arange(count), pitch, roll,
-                    initial_length, rtol, atol, max_steps, cartesian, 0, final, outcome, steps)
+                    initial_length, rtol, atol, max_steps, cartesian, 0, final, outcome, steps,
+                    np.empty(count), np.empty((count, 6)))
         return outcome == FULL
 
     low = np.full(count, max(onset_bound(tension, initial_length), 1e-6))

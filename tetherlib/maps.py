@@ -8,6 +8,7 @@ L_f (Section IV).
 import math
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,13 +52,24 @@ def check_pair(lp0, tension):
     return lp0, tension
 
 
+class Integrated(NamedTuple):
+    """What :func:`integrate_reduced` returns, one row per parameter set, one column per trajectory."""
+
+    final_length: np.ndarray
+    outcome: np.ndarray
+    steps: np.ndarray
+    final_time: np.ndarray
+    """t̃ at the terminal event."""
+    end_state: np.ndarray
+    """Rotating-frame Cartesian state at the event, shape (n_sets, n_tasks, 6)."""
+
+
 def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, max_steps, cartesian=True,
                       event_checks=0):
     """Run every distinct trajectory of ``reduced`` for every parameter set.
 
     ``lp0``, ``tension``, ``drag`` are equal-length arrays (one entry per parameter
-    set).  Returns ``(final_length, outcome, steps)``, each of shape
-    ``(n_sets, n_tasks)``.
+    set).  Returns an :class:`Integrated` whose arrays have shape ``(n_sets, n_tasks)``.
     """
     n_sets = lp0.size
     n_tasks = reduced.task_pitch_deg.size
@@ -67,11 +79,38 @@ def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, m
     final_length = np.empty(n_sets * n_tasks)
     outcome = np.empty(n_sets * n_tasks, dtype=np.int8)
     steps = np.empty(n_sets * n_tasks, dtype=np.int64)
+    final_time = np.empty(n_sets * n_tasks)
+    end_state = np.empty((n_sets * n_tasks, 6))
     deploy_many(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
                 task_pitch, task_roll, initial_length, rtol, atol, max_steps, cartesian,
-                event_checks, final_length, outcome, steps)
+                event_checks, final_length, outcome, steps, final_time, end_state)
     shape = (n_sets, n_tasks)
-    return final_length.reshape(shape), outcome.reshape(shape), steps.reshape(shape)
+    return Integrated(final_length.reshape(shape), outcome.reshape(shape), steps.reshape(shape),
+                      final_time.reshape(shape), end_state.reshape(shape + (6,)))
+
+
+def end_attitude(end_state, mirrored=False, folded=False):
+    """Pitch θ, roll φ (degrees) and their rates (per unit t̃) at the event, from Cartesian end states.
+
+    ``mirrored`` marks IPs filled from the φ₀ → −φ₀ mirror image (z, z′ change sign);
+    ``folded`` marks IPs θ₀ = −90° filled from θ₀ = +90°: the tether points the other way
+    (x, y, x′, y′ change sign; θ moves by 180°).  θ is in (−180°, 180°], φ in [−90°, 90°].
+    """
+    x, y, z, vx, vy, vz = np.moveaxis(np.array(end_state, dtype=float), -1, 0)
+    z = np.where(mirrored, -z, z)
+    vz = np.where(mirrored, -vz, vz)
+    sign = np.where(folded, -1.0, 1.0)
+    x, y, vx, vy = sign * x, sign * y, sign * vx, sign * vy
+    in_plane_sq = x * x + y * y
+    in_plane = np.sqrt(in_plane_sq)
+    length_sq = in_plane_sq + z * z
+    pole = in_plane <= 1e-9 * np.sqrt(length_sq)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pitch_rate = np.where(pole, np.nan, (x * vy - y * vx) / in_plane_sq)
+        roll_rate = (vz * in_plane_sq - z * (x * vx + y * vy)) / (length_sq * in_plane)
+    roll_rate = np.where(pole, 0.0, roll_rate)
+    pitch = np.where(pole, np.nan, np.degrees(np.arctan2(y, x)))
+    return pitch, np.degrees(np.arctan2(z, in_plane)), pitch_rate, roll_rate
 
 
 @dataclass(frozen=True)
@@ -93,6 +132,12 @@ class DeploymentMap:
         Accepted integration steps per IP.
     rtol, atol, initial_length : float
         The integration settings used.
+    duration : ndarray
+        Time t̃ = tΩ from release to the terminal event per IP (divide by 2π for orbits).
+    end_pitch_deg, end_roll_deg : ndarray
+        θ and φ at the event, degrees (θ in (−180°, 180°], φ in [−90°, 90°]; θ is NaN on the pole).
+    end_pitch_rate, end_roll_rate : ndarray
+        θ′ and φ′ at the event (rad per unit t̃): the libration the deployment leaves.
     """
 
     lp0: float
@@ -106,6 +151,11 @@ class DeploymentMap:
     rtol: float
     atol: float
     initial_length: float
+    duration: np.ndarray | None = None
+    end_pitch_deg: np.ndarray | None = None
+    end_roll_deg: np.ndarray | None = None
+    end_pitch_rate: np.ndarray | None = None
+    end_roll_rate: np.ndarray | None = None
 
     @property
     def count(self):
@@ -190,13 +240,19 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         rtol, atol, initial_length, max_steps, drag, formulation)
     angles = attitude_grid(step_deg)
     reduced = reduce_grid(angles, angles, use_symmetry=bool(use_symmetry))
-    final, outcome, steps = integrate_reduced(
+    run = integrate_reduced(
         np.array([lp0]), np.array([tension]), np.array([drag]), reduced, initial_length, rtol, atol, max_steps,
         cartesian)
+    source = reduced.source
+    mirrored = reduced.task_roll_deg[source] != angles[None, :]
+    folded = reduced.task_pitch_deg[source] != angles[:, None]
+    end_pitch, end_roll, end_pitch_rate, end_roll_rate = end_attitude(run.end_state[0][source], mirrored, folded)
     result = DeploymentMap(
         lp0=lp0, tension=tension, drag=drag, pitch_deg=angles, roll_deg=angles,
-        final_length=final[0][reduced.source], outcome=outcome[0][reduced.source],
-        steps=steps[0][reduced.source], rtol=rtol, atol=atol, initial_length=initial_length)
+        final_length=run.final_length[0][source], outcome=run.outcome[0][source],
+        steps=run.steps[0][source], rtol=rtol, atol=atol, initial_length=initial_length,
+        duration=run.final_time[0][source], end_pitch_deg=end_pitch, end_roll_deg=end_roll,
+        end_pitch_rate=end_pitch_rate, end_roll_rate=end_roll_rate)
     if result.failed_count:
         warnings.warn(f"{result.failed_count} of {result.count} trajectories failed at "
                       f"lp0={lp0:g}, tension={tension:g}; AD and PFD are NaN", RuntimeWarning, stacklevel=2)
@@ -236,5 +292,5 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     steps = np.empty(count, dtype=np.int64)
     deploy_many(np.array([lp0]), np.array([tension]), np.array([drag]), np.zeros(count, dtype=np.int64),
                 np.deg2rad(pitch_deg), np.deg2rad(roll_deg), initial_length, rtol, atol, max_steps, cartesian,
-                0, final_length, outcome, steps)
+                0, final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
     return final_length, outcome

@@ -160,7 +160,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
             lp0_part = lp0_flat[part]
             final, outcome, steps = integrate_reduced(
                 lp0_part, tension_flat[part], np.full(lp0_part.size, drag), reduced,
-                initial_length, rtol, atol, max_steps, cartesian)
+                initial_length, rtol, atol, max_steps, cartesian)[:3]
             failed_here = (outcome == FAILED) @ reduced.weight
             average[part] = np.where(failed_here > 0, np.nan, 100.0 * (np.nan_to_num(final) @ weight) / total)
             full[part] = np.where(failed_here > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total)

@@ -97,7 +97,7 @@ def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAUL
     capacity = max_steps + 2
     times = np.empty(capacity)
     states = np.empty((capacity, 6))
-    final_length, outcome, accepted, _, recorded = deploy(
+    final_length, outcome, accepted, _, recorded, _ = deploy(
         lp0, tension, drag, math.radians(pitch_deg), math.radians(roll_deg), initial_length,
         rtol, atol, float(max_step), max_steps, cartesian, event_checks, times, states)
     times, states = times[:recorded].copy(), states[:recorded].copy()

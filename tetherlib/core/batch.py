@@ -14,12 +14,13 @@ from .stepper import deploy
 
 @njit(parallel=True, cache=True)
 def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps):
+                rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps, final_time, end_state):
     """Integrate many independent deployments in parallel (``prange`` over trajectories).
 
     Trajectory ``k`` uses parameter set ``task_parameter[k]`` (an index into
     ``lp0``, ``tension``, ``drag``) and the IP ``(task_pitch[k], task_roll[k])`` in
-    radians; results go to ``final_length[k]``, ``outcome[k]``, ``steps[k]``.  ``event_checks``
+    radians; results go to ``final_length[k]``, ``outcome[k]``, ``steps[k]``, the time of the
+    terminal event to ``final_time[k]`` and the Cartesian state there to ``end_state[k, :]``.  ``event_checks``
     is 0 for the library's event search (see :func:`tetherlib.core.stepper.deploy`).
     """
     no_times = np.empty(0)
@@ -31,3 +32,6 @@ def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initi
         final_length[k] = result[0]
         outcome[k] = result[1]
         steps[k] = result[2]
+        final_time[k] = result[3]
+        for i in range(6):
+            end_state[k, i] = result[5][i]

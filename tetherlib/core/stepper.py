@@ -304,6 +304,9 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         t̃ at the event.
     recorded : int
         Number of rows written to ``times_out``/``states_out``.
+    end_state : tuple of 6 floats
+        The state at the event in rotating-frame Cartesian form ``(x, y, z, x′, y′, z′)``
+        whichever form was integrated (NaN if failed).
     """
     capacity = times_out.shape[0]
     y = (initial_length, lp0, pitch, 0.0, roll, 0.0)
@@ -370,7 +373,8 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
                 for i in range(6):
                     states_out[recorded, i] = state_event[i]
                 recorded += 1
-            return final_length, outcome, accepted, final_time, recorded
+            end_state = state_event if cartesian else cartesian_from_spherical(state_event)
+            return final_length, outcome, accepted, final_time, recorded, end_state
         t += h
         y = y_new
         k1 = k7
@@ -387,4 +391,4 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
             factor = min(1.0, factor)
         rejected_last = False
         h = min(h * factor, max_step)
-    return math.nan, FAILED, accepted, t, recorded
+    return math.nan, FAILED, accepted, t, recorded, (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)

@@ -45,7 +45,7 @@ def _sampled_maps(lp0, tension, step_deg, rtol, atol, samples, formulation, init
     reduced = reduce_grid(angles, angles)
     final, outcome, steps = integrate_reduced(lp0.astype(float), tension.astype(float), np.zeros(lp0.size), reduced,
                                               initial_length, rtol, atol, DEFAULT_MAX_STEPS,
-                                              formulation == "cartesian", samples)
+                                              formulation == "cartesian", samples)[:3]
     return angles, final[:, reduced.source], outcome[:, reduced.source], steps[:, reduced.source]
 
 
