@@ -14,6 +14,7 @@ repository:
   url: ""
 
 html:
+  favicon: book/_static_local/favicon.svg
   use_repository_button: false
   use_issues_button: false
   use_edit_page_button: false
@@ -35,6 +36,7 @@ sphinx:
     # Filled by tools/build_book.py from node_modules; lands in _build/html/_static/.
     # Not a root-level _static/: jupyter-book would inject every .js in it on every page.
     html_static_path: ["book/_static_local"]
+    html_css_files: ["tetherlib.css"]   # wide tables and long equations scroll (book/_static_local)
     html_context:
       default_mode: auto    # pydata-sphinx-theme logs a console error without it
     nb_render_markdown_format: myst   # Markdown outputs (computed tables, math) rendered like the text

@@ -120,7 +120,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
     progress : bool
-        Show a tqdm progress bar.
+        Show a tqdm progress bar (in terminals and live notebooks; the environment variable
+        ``TQDM_DISABLE=1`` switches it off, as the book's build does).
     cache : bool
         Read/write the on-disk cache (:mod:`tetherlib.cache`).
 
@@ -154,7 +155,9 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     mean_steps = np.empty(n_sets)
     maps = np.empty((n_sets,) + reduced.source.shape) if keep_maps else None
     chunk = max(1, TRAJECTORIES_PER_CHUNK // n_tasks)
-    with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", disable=not progress) as bar:
+    # ``disable`` is passed only to switch the bar off, so that TQDM_DISABLE=1 (set by the book's build)
+    # still switches it off where progress=True.
+    with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", **({} if progress else {"disable": True})) as bar:
         for start in range(0, n_sets, chunk):
             part = slice(start, min(start + chunk, n_sets))
             lp0_part = lp0_flat[part]

@@ -2,6 +2,7 @@
 
     python tools/build_book.py            # what `make book` runs
     python tools/build_book.py --execute-only --parameters book/02_dimensional.ipynb step_deg=30
+    python tools/build_book.py --fast     # every chapter with its fast parameters (tests/test_book.py FAST)
 
 Steps (each fails loudly):
 
@@ -9,7 +10,10 @@ Steps (each fails loudly):
    ``node_modules`` (``npm ci``) and site-packages into ``book/_static_local/offline``;
 2. copy ``_config.yml``, ``_toc.yml``, ``_ext/`` and ``book/`` into ``_staging/`` and run
    every chapter there with papermill (outputs and widget state saved into the
-   staged notebooks; the sources stay without outputs);
+   staged notebooks; the sources stay without outputs), with progress bars off
+   (``TQDM_DISABLE=1`` in the kernel's environment); in the staged copies every code cell
+   but the ``parameters`` cells is tagged ``hide-input`` (Jupyter Book's toggle), and a
+   chapter whose outputs hold a stderr stream is reported;
 3. ``jupyter-book build _staging -W -n --keep-going`` with execution off, into ``_build/html``.
 """
 
@@ -87,10 +91,45 @@ def add_launch_hint(source, target):
     nbformat.write(notebook, str(target))
 
 
+KEEP_TAGS = {"parameters", "injected-parameters"}
+
+
+def collapse_code(target):
+    """Tag every code cell of ``target`` ``hide-input``, except the parameters cells (the chapter's
+    interface) and cells that already carry a ``remove-*`` or ``hide-*`` tag. Returns the indices of
+    code cells with a stderr output."""
+    import nbformat
+
+    notebook = nbformat.read(str(target), as_version=4)
+    stderr = []
+    for index, cell in enumerate(notebook.cells):
+        if cell.cell_type != "code":
+            continue
+        tags = cell.metadata.setdefault("tags", [])
+        if any(o.get("output_type") == "stream" and o.get("name") == "stderr" for o in cell.get("outputs", [])):
+            stderr.append(index)
+        if KEEP_TAGS & set(tags) or any(t.startswith(("remove-", "hide-")) for t in tags):
+            continue
+        tags.append("hide-input")
+    nbformat.write(notebook, str(target))
+    return stderr
+
+
+def fast_parameters():
+    """The fast parameters of every chapter (``tests/test_book.py`` FAST), keyed by notebook path."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    try:
+        from test_book import FAST
+    finally:
+        sys.path.pop(0)
+    return {ROOT / f"{name}.ipynb": values for name, values in FAST.items()}
+
+
 def execute(notebook, target, parameters=None, log_output=False):
     """Run ``notebook`` with papermill into ``target`` (in the notebook's folder as working directory)."""
     import papermill
 
+    os.environ["TQDM_DISABLE"] = "1"  # the kernel inherits it: no progress bar in the built pages
     started = time.perf_counter()
     papermill.execute_notebook(str(notebook), str(target), parameters=parameters or {}, kernel_name="python3",
                                cwd=str(Path(notebook).parent), progress_bar=False, log_output=log_output)
@@ -118,20 +157,29 @@ def main(argv=None):
     parser.add_argument("--execute-only", action="store_true", help="stage and run chapters, no HTML")
     parser.add_argument("--parameters", nargs="+", metavar=("NOTEBOOK", "NAME=VALUE"),
                         help="run only NOTEBOOK, with these papermill parameters")
+    parser.add_argument("--fast", action="store_true",
+                        help="run every chapter with its fast parameters (tests/test_book.py FAST): a quick draft")
     args = parser.parse_args(argv)
     started = time.perf_counter()
     copy_assets()
     stage()
     selected = chapters()
+    fast = fast_parameters() if args.fast else {}
     parameters = {}
     if args.parameters:
         selected = [ROOT / args.parameters[0]]
         parameters = parse_parameters(args.parameters[1:])
+    noisy = []
     for notebook in selected:
         target = STAGING / notebook.relative_to(ROOT)
-        seconds = execute(notebook, target, parameters)
+        seconds = execute(notebook, target, {**fast.get(notebook, {}), **parameters})
         add_launch_hint(notebook, target)
+        stderr = collapse_code(target)
+        if stderr:
+            noisy.append(f"{notebook.relative_to(ROOT)} (code cells {stderr})")
         print(f"ran {notebook.relative_to(ROOT)} in {seconds:.1f} s", flush=True)
+    if noisy:
+        print("warning: stderr outputs (fix them at their source) in " + ", ".join(noisy), flush=True)
     if not args.execute_only:
         build_html()
     print(f"book built in {time.perf_counter() - started:.0f} s: {ROOT / '_build' / 'html' / 'index.html'}")

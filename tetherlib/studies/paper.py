@@ -42,13 +42,14 @@ class Configuration:
 
 
 def _section_iv(tension_mN, mass_kg, speed_mps, ad, pfd, figure):
-    return Configuration(f"T0 = {tension_mN} mN, m = {mass_kg} kg, v = {speed_mps} m/s",
+    return Configuration(f"T₀ = {tension_mN:g} mN, m̄ = {mass_kg:g} kg, L̇₀ = {speed_mps:g} m/s",
                          SECTION_IV_ALTITUDE_M, SECTION_IV_LENGTH_M, tension_mN * 1e-3, mass_kg, speed_mps,
                          paper_ad=ad, paper_pfd=pfd, figure=figure)
 
 
 TABLE_1 = (
-    # Figure numbers follow the running text; the captions of Figs. 7 and 8 are swapped.
+    # Figure numbers follow the running text (Fig. 7 = 50 mN, Fig. 8 = 75 mN; Section IV.C: Fig. 10
+    # "identical to ... Fig. 7"); the captions, and the rows' order if it follows the figures, say the reverse.
     _section_iv(100, 10.0, 5.0, 43.32, 0.0, "Fig. 3"),
     _section_iv(100, 15.0, 5.0, 66.25, 0.51, "Fig. 4"),
     _section_iv(100, 17.5, 5.0, 76.98, 16.58, "Fig. 5"),
