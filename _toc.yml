@@ -17,3 +17,6 @@ parts:
       - file: book/08_friction
       - file: book/09_design
       - file: book/10_dispersion
+  - caption: Reference
+    chapters:
+      - file: book/figure_index

@@ -20,7 +20,45 @@ FAST = {
     "book/08_friction": {"step_deg": 30.0, "log_points": 5},
     "book/09_design": {"step_deg": 30.0, "points": 5},
     "book/10_dispersion": {"step_deg": 30.0, "fine_step_deg": 10.0, "samples": 200},
+    "book/figure_index": {"step_deg": 30.0},
 }
+
+
+def test_progress_bars_follow_the_environment(monkeypatch):
+    """The book's build switches tqdm bars off through the environment (tools/build_book.py)."""
+    from tetherlib.sweeps import show_progress
+
+    for name in ("TETHERLIB_PROGRESS", "TQDM_DISABLE"):
+        monkeypatch.delenv(name, raising=False)
+    assert show_progress(True) and not show_progress(False)
+    monkeypatch.setenv("TETHERLIB_PROGRESS", "0")
+    assert not show_progress(True)
+    monkeypatch.delenv("TETHERLIB_PROGRESS")
+    monkeypatch.setenv("TQDM_DISABLE", "1")
+    assert not show_progress(True)
+
+
+def test_build_collapses_code_but_not_the_parameters(tmp_path):
+    """Every code cell of a staged chapter is tagged hide-input except the parameters cells and cells
+    that already carry a remove-*/hide-* tag; stderr outputs are reported."""
+    import sys
+
+    import nbformat
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from build_book import collapse_code
+    finally:
+        sys.path.pop(0)
+    cells = [nbformat.v4.new_code_cell("x = 1", metadata={"tags": ["parameters"]}),
+             nbformat.v4.new_code_cell("y = 2"),
+             nbformat.v4.new_code_cell("z = 3", metadata={"tags": ["remove-input"]}),
+             nbformat.v4.new_code_cell("w = 4", outputs=[nbformat.v4.new_output("stream", name="stderr", text="!")])]
+    path = tmp_path / "chapter.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(cells=cells), str(path))
+    assert collapse_code(path) == [3]
+    tags = [c.metadata.get("tags", []) for c in nbformat.read(str(path), as_version=4).cells]
+    assert tags == [["parameters"], ["hide-input"], ["remove-input"], ["hide-input"]]
 
 
 def toc_notebooks():

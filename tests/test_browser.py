@@ -124,6 +124,114 @@ def assert_rendered(page):
         page.wait_for_function("() => document.querySelectorAll('.widget-error, .jupyter-widgets-error').length === 0")
 
 
+# What a reader must never see, looked for in the rendered page (JavaScript, run in the page).
+# Each returns a list of short descriptions of what it found; test_checks_catch_a_bad_page proves
+# that every one of them can fail.
+PAGE_CHECKS_JS = r"""
+() => {
+  const column = document.querySelector('article.bd-article') || document.querySelector('main') || document.body;
+  const columnRight = column.getBoundingClientRect().right;
+  const short = (e) => (e.textContent || '').replace(/\s+/g, ' ').trim().slice(0, 70);
+  const problems = {stderr: [], machine_path: [], progress_bar: [], clipped: [], unresolved_reference: [],
+                    raw_value: [], open_code: []};
+  for (const e of column.querySelectorAll('.output.stderr, .output.traceback, .stderr')) {
+    problems.stderr.push(short(e));
+  }
+  // absolute paths of the build machine (relative ones such as .venv/bin/papermill are instructions)
+  const machine = /(^|[\s"'(=:])\/(work|root|home|tmp|usr|opt|var)\/[\w.-]|site-packages|\\Users\\|[A-Z]:\\\\/;
+  const text = column.innerText || '';
+  for (const line of text.split('\n')) { if (machine.test(line)) problems.machine_path.push(line.trim().slice(0, 90)); }
+  for (const e of column.querySelectorAll('progress, .widget-hprogress, .widget-progress, .progress-bar')) {
+    problems.progress_bar.push('progress element: ' + short(e));
+  }
+  const bar = /\d+%\|[\u2588\u258f\u258e\u258d\u258c\u258b\u258a\u2589 #]*\|\s*\d+\/\d+/;
+  for (const e of column.querySelectorAll('.cell_output')) { if (bar.test(e.textContent || '')) problems.progress_bar.push('tqdm text: ' + short(e)); }
+  for (const script of document.querySelectorAll('script[type="application/vnd.jupyter.widget-state+json"]')) {
+    if (/ProgressModel/.test(script.textContent)) problems.progress_bar.push('a progress widget in the saved widget state');
+  }
+  // a display equation, table or text block wider than the room it has, with no way to scroll to the rest
+  const scrolls = (e) => ['auto', 'scroll'].includes(getComputedStyle(e).overflowX);
+  const candidates = column.querySelectorAll('mjx-container[display="true"], div.math, table, pre, .cell_output img, .cell_output svg, .jupyter-widgets');
+  for (const e of candidates) {
+    if (!e.getClientRects().length) continue;            // not displayed (e.g. a collapsed input)
+    let scroller = null;
+    for (let a = e; a && a !== column.parentElement; a = a.parentElement) { if (scrolls(a)) { scroller = a; break; } }
+    const name = e.tagName.toLowerCase() + (e.className && typeof e.className === 'string' ? '.' + e.className.split(' ')[0] : '');
+    if (scroller) {
+      if (scroller.getBoundingClientRect().right > columnRight + 1) problems.clipped.push(name + ' (its scroll box overflows the column): ' + short(e));
+      continue;
+    }
+    const right = e.getBoundingClientRect().right;
+    if (e.scrollWidth > e.clientWidth + 1 && e.clientWidth > 0) problems.clipped.push(name + ' cut (' + e.scrollWidth + ' > ' + e.clientWidth + ' px): ' + short(e));
+    else if (right > columnRight + 1) problems.clipped.push(name + ' overflows the column by ' + Math.round(right - columnRight) + ' px: ' + short(e));
+  }
+  // a cross-reference Sphinx could not resolve is rendered as an .xref outside any link
+  for (const e of column.querySelectorAll('.xref, .std-ref, .std-doc')) {
+    if (!e.closest('a')) problems.unresolved_reference.push(short(e));
+  }
+  for (const a of column.querySelectorAll('a[href^="#"]')) {
+    const id = decodeURIComponent(a.getAttribute('href').slice(1));
+    if (id && !document.getElementById(id)) problems.unresolved_reference.push('#' + id);
+  }
+  // computed values that did not become prose: raw booleans and "(s)" plurals outside code
+  for (const e of column.querySelectorAll('.cell_output p, .cell_output li, .cell_output td, .cell_output th')) {
+    if (e.closest('pre, code')) continue;
+    const t = e.textContent || '';
+    if (/\b(True|False|None)\b|\w\(s\)/.test(t)) problems.raw_value.push(short(e));
+  }
+  // every code cell behind the toggle, except the parameters cells (the chapter's interface)
+  for (const cell of column.querySelectorAll('div.cell')) {
+    if (!cell.querySelector(':scope > .cell_input')) continue;
+    const tags = cell.className;
+    if (!/tag_(parameters|injected-parameters|hide-input|hide-cell|remove-input|remove-cell)/.test(tags)) {
+      problems.open_code.push(short(cell.querySelector('.cell_input')));
+    }
+  }
+  return problems;
+}
+"""
+
+INTERNAL_LINKS_JS = r"""
+async () => {
+  const base = location.origin;
+  const targets = new Map();
+  for (const a of document.querySelectorAll('article a[href], nav a[href]')) {
+    const url = new URL(a.getAttribute('href'), location.href);
+    if (url.origin !== base || url.href.split('#')[0] === location.href.split('#')[0]) continue;
+    targets.set(url.href.split('#')[0], url.hash.slice(1));
+  }
+  const missing = [];
+  for (const [url, hash] of targets) {
+    const response = await fetch(url);
+    if (!response.ok) { missing.push(url + ' (' + response.status + ')'); continue; }
+    if (hash && url.endsWith('.html')) {
+      const html = await response.text();
+      if (!html.includes('id="' + decodeURIComponent(hash) + '"')) missing.push(url + '#' + hash);
+    }
+  }
+  return missing;
+}
+"""
+
+NARROW = {"width": 390, "height": 844}
+
+
+def page_problems(page):
+    """What the reader must not see on this page, by check (empty lists when clean)."""
+    return {name: found for name, found in page.evaluate(PAGE_CHECKS_JS).items() if found}
+
+
+def narrow_overflow(page):
+    """How far the page is wider than a 390 px viewport (0 when it fits)."""
+    page.set_viewport_size(NARROW)
+    page.wait_for_timeout(300)
+    return page.evaluate("() => Math.max(document.documentElement.scrollWidth, document.body.scrollWidth)") - NARROW["width"]
+
+
+def shot_name(path, width):
+    return path.replace("/", "_").replace(".html", f"_{width}.png")
+
+
 @pytest.mark.parametrize("path", ["index.html"] + chapter_pages())
 def test_chapter_renders_offline(browser, site, path):
     context, page, recorder = open_page(browser, site + path)
@@ -131,8 +239,51 @@ def test_chapter_renders_offline(browser, site, path):
         assert_rendered(page)
         page.wait_for_timeout(300)
         SHOTS.mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(SHOTS / (path.replace("/", "_").replace(".html", ".png"))), full_page=True)
+        page.screenshot(path=str(SHOTS / shot_name(path, 1280)), full_page=True)
+        problems = page_problems(page)
+        missing = page.evaluate(INTERNAL_LINKS_JS)
+        overflow = narrow_overflow(page)
+        page.screenshot(path=str(SHOTS / shot_name(path, 390)), full_page=True)
         recorder.assert_clean()
+        assert problems == {}, f"{path} at 1280 px: {problems}"
+        assert missing == [], f"{path}: links to pages or anchors that do not exist: {missing}"
+        assert overflow <= 0, f"{path} is {overflow} px wider than a {NARROW['width']} px viewport"
+    finally:
+        context.close()
+
+
+BAD_PAGE = """<!doctype html><html><head><meta name="viewport" content="width=device-width">
+<script type="application/vnd.jupyter.widget-state+json">{"state": {"a": {"model_name": "FloatProgressModel"}}}</script>
+<style>article { width: 600px; } .wide { width: 2000px; }</style></head>
+<body><main><article class="bd-article">
+<div class="cell docutils container"><div class="cell_input">x = 1</div>
+<div class="cell_output"><div class="output stderr">UserWarning: Message serialization failed</div>
+<div class="output text_plain"><pre>written to /work/main/.cache/x.npz</pre></div>
+<div class="output text_plain"><p>sweep 100%|##########| 9/9 [00:01&lt;00:00]</p></div>
+<p>identical: True</p>
+<table><tr><td><div class="wide">a table wider than the column</div></td></tr></table>
+</div></div>
+<mjx-container display="true" style="display:block; overflow:hidden"><div class="wide">x = a very long equation</div></mjx-container>
+<p><span class="xref std std-doc">03_nondimensional</span> and <a href="#nowhere">a dangling anchor</a></p>
+</article></main></body></html>"""
+
+
+def test_checks_catch_a_bad_page(browser, tmp_path):
+    """Every check above fails on a page that has the defect (a check that cannot fail proves nothing)."""
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = context.new_page()
+    try:
+        page.set_content(BAD_PAGE)
+        problems = page_problems(page)
+        assert set(problems) == {"stderr", "machine_path", "progress_bar", "clipped", "unresolved_reference",
+                                 "raw_value", "open_code"}, problems
+        assert len(problems["clipped"]) == 2, problems["clipped"]    # the table and the equation
+        assert len(problems["progress_bar"]) == 2                    # the tqdm text and the widget state
+        assert narrow_overflow(page) > 0                             # 600 px article in a 390 px viewport
+        (tmp_path / "ok.html").write_text('<p id="here">here</p>')
+        page.goto((tmp_path / "ok.html").as_uri())
+        clean = page_problems(page)
+        assert clean == {}, clean
     finally:
         context.close()
 

@@ -35,6 +35,10 @@ def use_book_style():
     plt.rcParams.update(BOOK_STYLE)
 
 
+#: Background of a text label drawn over data (paths, curves): the data never crosses the text.
+LABEL_BOX = dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none", alpha=0.85)
+
+
 def _text_colour(level):
     """Black or white, whichever reads better on a gray ``level`` (0 black … 1 white)."""
     return "black" if level >= 0.5 else "white"
@@ -126,7 +130,7 @@ def plot_parameter_grid(ax, grid, quantity="AD", style="paper", annotate=False):
     """AD or PFD on the grid of (L̃′₀ columns, T̃₀ rows), one cell per pair, as Figs. 12, 13, 16, 17, 22."""
     values, shade, labels = _quantity(grid, quantity)
     extent = (-0.5, grid.lp0.size - 0.5, -0.5, grid.tension.size - 0.5)
-    xlabel, ylabel = r"$\tilde L'_0$", r"$\tilde T_0$"
+    xlabel, ylabel = r"$\tilde L^{\prime}_0$", r"$\tilde T_0$"
     if style == "paper":
         _shade_image(ax, shade, extent, labels, xlabel, ylabel)
     else:
@@ -137,10 +141,10 @@ def plot_parameter_grid(ax, grid, quantity="AD", style="paper", annotate=False):
         ax.set_ylabel(ylabel)
     every = max(1, grid.lp0.size // 15)
     ax.set_xticks(range(0, grid.lp0.size, every))
-    ax.set_xticklabels([f"{v:g}" for v in grid.lp0[::every]], rotation=90, fontsize=7)
+    ax.set_xticklabels([f"{v:g}" for v in grid.lp0[::every]], rotation=90, fontsize=8)
     every = max(1, grid.tension.size // 15)
     ax.set_yticks(range(0, grid.tension.size, every))
-    ax.set_yticklabels([f"{v:g}" for v in grid.tension[::every]], fontsize=7)
+    ax.set_yticklabels([f"{v:g}" for v in grid.tension[::every]], fontsize=8)
     ax.set_xticks(np.arange(-0.5, grid.lp0.size), minor=True)
     ax.set_yticks(np.arange(-0.5, grid.tension.size), minor=True)
     ax.grid(which="minor", color="0.5", linewidth=0.3)
@@ -167,7 +171,8 @@ def log_axis_ticks(axis):
 
 
 def plot_log_map(ax, grid, quantity="AD", style="paper", marks=(), contours=(25.0, 50.0, 75.0)):
-    """AD or PFD over log-spaced (L̃′₀, T̃₀), as Figs. 14, 15, 18, 19; ``marks`` are (L̃′₀, T̃₀, label).
+    """AD or PFD over log-spaced (L̃′₀, T̃₀), as Figs. 14, 15, 18, 19; ``marks`` are (L̃′₀, T̃₀, label)
+    or (L̃′₀, T̃₀, label, colour) (default red).
 
     The axes are labelled at 1, 2, 3, 5 of every decade with a light grid, and ``contours`` (levels
     in %, empty for none) are drawn as labelled lines, so that a pair can be read off the map.
@@ -202,12 +207,14 @@ def plot_log_map(ax, grid, quantity="AD", style="paper", marks=(), contours=(25.
         lines = ax.contour(grid.lp0, grid.tension, np.where(finite, values, 0.0), levels=levels,
                            colors="tab:orange", linewidths=0.9)
         ax.clabel(lines, fmt=lambda v: f"{v:g} %", fontsize=8, inline=True)
-    ax.set_xlabel(r"$\tilde L'_0$")
+    ax.set_xlabel(r"$\tilde L^{\prime}_0$")
     ax.set_ylabel(r"$\tilde T_0$")
-    for lp0, tension, label in marks:
-        ax.plot(lp0, tension, marker="o", markersize=7, markerfacecolor="none", markeredgecolor="red",
+    for lp0, tension, label, *colour in marks:
+        colour = colour[0] if colour else "red"
+        ax.plot(lp0, tension, marker="o", markersize=7, markerfacecolor="none", markeredgecolor=colour,
                 markeredgewidth=1.8)
-        ax.annotate(label, (lp0, tension), textcoords="offset points", xytext=(6, 6), color="red", fontsize=8)
+        ax.annotate(label, (lp0, tension), textcoords="offset points", xytext=(6, 6), color=colour, fontsize=8,
+                    bbox=LABEL_BOX, zorder=5)
 
 
 def attitude_figure(result, title="", width_in=COLUMN_WIDTH_IN):

@@ -7,6 +7,7 @@ library version.
 """
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,6 +98,17 @@ class Sweep:
             return cls.from_arrays({name: data[name] for name in data.files})
 
 
+def show_progress(progress=True):
+    """Whether to draw a progress bar: ``progress``, unless the environment variable
+    ``TETHERLIB_PROGRESS=0`` or ``TQDM_DISABLE=1`` is set (the book's build sets both: a built page
+    shows results, not a bar; tqdm's notebook bar ignores ``TQDM_DISABLE`` by itself)."""
+    if os.environ.get("TETHERLIB_PROGRESS", "").strip().lower() in ("0", "false", "no", "off"):
+        return False
+    if os.environ.get("TQDM_DISABLE", "").strip().lower() in ("1", "true", "yes", "on"):
+        return False
+    return bool(progress)
+
+
 def log_values(low, high, count):
     """``count`` log-spaced values from ``low`` to ``high`` (both > 0), as the paper's 101-point axes."""
     low = check_number("low", low, 0.0, math.inf, low_open=True, high_open=True)
@@ -120,8 +132,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
     progress : bool
-        Show a tqdm progress bar (in terminals and live notebooks; the environment variable
-        ``TQDM_DISABLE=1`` switches it off, as the book's build does).
+        Show a tqdm progress bar (in terminals and live notebooks), unless the environment
+        switches bars off (:func:`show_progress`).
     cache : bool
         Read/write the on-disk cache (:mod:`tetherlib.cache`).
 
@@ -155,9 +167,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     mean_steps = np.empty(n_sets)
     maps = np.empty((n_sets,) + reduced.source.shape) if keep_maps else None
     chunk = max(1, TRAJECTORIES_PER_CHUNK // n_tasks)
-    # ``disable`` is passed only to switch the bar off, so that TQDM_DISABLE=1 (set by the book's build)
-    # still switches it off where progress=True.
-    with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", **({} if progress else {"disable": True})) as bar:
+    with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", disable=not show_progress(progress)) as bar:
         for start in range(0, n_sets, chunk):
             part = slice(start, min(start + chunk, n_sets))
             lp0_part = lp0_flat[part]

@@ -11,7 +11,7 @@ Steps (each fails loudly):
 2. copy ``_config.yml``, ``_toc.yml``, ``_ext/`` and ``book/`` into ``_staging/`` and run
    every chapter there with papermill (outputs and widget state saved into the
    staged notebooks; the sources stay without outputs), with progress bars off
-   (``TQDM_DISABLE=1`` in the kernel's environment); in the staged copies every code cell
+   (``TQDM_DISABLE=1``, ``TETHERLIB_PROGRESS=0`` in the kernel's environment); in the staged copies every code cell
    but the ``parameters`` cells is tagged ``hide-input`` (Jupyter Book's toggle), and a
    chapter whose outputs hold a stderr stream is reported;
 3. ``jupyter-book build _staging -W -n --keep-going`` with execution off, into ``_build/html``.
@@ -129,7 +129,8 @@ def execute(notebook, target, parameters=None, log_output=False):
     """Run ``notebook`` with papermill into ``target`` (in the notebook's folder as working directory)."""
     import papermill
 
-    os.environ["TQDM_DISABLE"] = "1"  # the kernel inherits it: no progress bar in the built pages
+    # the kernel inherits these: no progress bar in the built pages (tetherlib.sweeps.show_progress)
+    os.environ.update(TQDM_DISABLE="1", TETHERLIB_PROGRESS="0")
     started = time.perf_counter()
     papermill.execute_notebook(str(notebook), str(target), parameters=parameters or {}, kernel_name="python3",
                                cwd=str(Path(notebook).parent), progress_bar=False, log_output=log_output)

@@ -5,6 +5,7 @@ with); everything the book shows beside them is computed by the functions here.
 Each generator returns data; plotting lives in :mod:`tetherlib.plotting`.
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -152,3 +153,81 @@ def log_maps(points=101, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, pro
     """Figs. 14–15: AD and PFD over the 101 × 101 log-spaced grid (cached)."""
     lp0, tension = log_axes(points)
     return sweep(lp0, tension, step_deg, rtol, atol, progress=progress)
+
+
+@dataclass(frozen=True)
+class IndexEntry:
+    """One paper figure (or Table 1) and where the book reproduces it, with the paper's printed AD/PFD
+    (or its verbal reading) beside the book's at the same (L̃′₀, T̃₀)."""
+
+    figure: str
+    shows: str
+    chapter: str
+    section: str
+    pair: tuple | None
+    paper: str
+    book_ad: float
+    book_pfd: float
+
+
+def _printed(ad, pfd):
+    return f"AD {ad:g} %, PFD {pfd:g} %"
+
+
+def figure_index(step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """Figs. 3–22 and Table 1 of the paper: where the book reproduces each, and the deployment the
+    paper prints (or reads off its charts) beside the book's, computed here at the paper's pairs.
+
+    Each AD/PFD is one deployment map (a few milliseconds); ``step_deg=5`` is the paper's IP grid.
+
+    Returns
+    -------
+    list of IndexEntry
+    """
+
+    def computed(pair):
+        result = deployment_map(*pair, step_deg, rtol, atol)
+        return result.average_deployment, result.full_deployment
+
+    entries = []
+    readings = {"Fig. 7": "Fig. 7 in the text (Fig. 8 by the captions)",
+                "Fig. 8": "Fig. 8 in the text (Fig. 7 by the captions)"}
+    for c in TABLE_1:
+        pair = c.nondimensional
+        shows = f"{readings.get(c.figure, c.figure)}: deployment over the IPs, {c.label}"
+        entries.append(IndexEntry(c.figure, shows, "02_dimensional", "Figs. 3–11", pair,
+                                  _printed(c.paper_ad, c.paper_pfd), *computed(pair)))
+    entries.append(IndexEntry("Table 1", "AD and PFD of the nine configurations of Figs. 3–11",
+                              "02_dimensional", "Table 1: the paper's numbers and the book's", None,
+                              "the nine rows above", math.nan, math.nan))
+    quoted = CASE_B_PAPER["full_points"]
+    for figure, shows in (("Fig. 12", "AD over the 30 × 30 grid of (L̃′₀, T̃₀)"),
+                          ("Fig. 13", "PFD over the 30 × 30 grid")):
+        for pair in quoted:
+            entries.append(IndexEntry(figure, shows, "03_nondimensional", "The 30 × 30 grids (Figs. 12–13)",
+                                      tuple(pair), "AD 100 %, PFD 100 % (Section VI.B)", *computed(pair)))
+    edge = (LOG_LP0_RANGE[1], LOG_TENSION_RANGE[1])
+    for figure, shows in (("Fig. 14", "AD over 101 × 101 log-spaced (L̃′₀, T̃₀)"),
+                          ("Fig. 15", "PFD over the same log-spaced pairs")):
+        entries.append(IndexEntry(figure, shows, "03_nondimensional", "The log-log maps (Figs. 14–15)", edge,
+                                  "AD = PFD = 100 % for L̃′₀ ≥ 22, any T̃₀ (hardest: T̃₀ = 220)", *computed(edge)))
+    a0, a1, a2, a3 = (step.configuration for step in CASE_A)
+    for figure, shows, step, section in (
+            ("Fig. 16", "AD on the subgrid around the initial design", a0, "Figs. 16–17"),
+            ("Fig. 17", "PFD on the same subgrid", a0, "Figs. 16–17"),
+            ("Fig. 18", "AD log map with the design after two changes", a2, "Figs. 18–19"),
+            ("Fig. 19", "PFD log map, the same point", a2, "Figs. 18–19")):
+        pair = (step.paper_lp0, step.paper_tension)
+        reading = CASE_A[[s.configuration for s in CASE_A].index(step)].paper_claim
+        entries.append(IndexEntry(figure, shows, "04_applications", section, pair, f"read off: {reading}",
+                                  *computed(pair)))
+    for figure, shows, step in (("Fig. 20", "deployment over the IPs after two changes", a2),
+                                ("Fig. 21", "deployment over the IPs, final design (90 mN)", a3)):
+        pair = (step.paper_lp0, step.paper_tension)
+        entries.append(IndexEntry(figure, shows, "04_applications", "Figs. 20–21", pair,
+                                  _printed(step.paper_ad, step.paper_pfd), *computed(pair)))
+    for pair in quoted:
+        entries.append(IndexEntry("Fig. 22", "AD subgrid inside case B's reachable box", "04_applications",
+                                  "Fig. 22: the grid inside the box", tuple(pair),
+                                  "AD 100 %, PFD 100 % (the box's two full points)", *computed(pair)))
+    return entries
