@@ -39,6 +39,26 @@ sphinx:
     html_css_files: ["tetherlib.css"]   # wide tables and long equations scroll (book/_static_local)
     html_context:
       default_mode: auto    # pydata-sphinx-theme logs a console error without it
+    # One search box per page: the sidebar's. pydata-sphinx-theme also puts one in the header
+    # (navbar_persistent); these options replace the ones jupyter-book derives from html: above,
+    # so they repeat them.
+    html_theme_options:
+      navbar_persistent: []
+      search_bar_text: "Search this book..."
+      home_page_in_toc: true
+      repository_url: ""
+      extra_footer: ""
+      announcement: ""
+      analytics: {}
+      use_repository_button: false
+      use_issues_button: false
+      use_edit_page_button: false
+      launch_buttons:
+        notebook_interface: classic
+        binderhub_url: ""
+        jupyterhub_url: ""
+        thebe: false
+        colab_url: ""
     nb_render_markdown_format: myst   # Markdown outputs (computed tables, math) rendered like the text
     mathjax_path: "offline/mathjax/tex-mml-chtml.js"
     nb_ipywidgets_js:

@@ -133,7 +133,7 @@ PAGE_CHECKS_JS = r"""
   const columnRight = column.getBoundingClientRect().right;
   const short = (e) => (e.textContent || '').replace(/\s+/g, ' ').trim().slice(0, 70);
   const problems = {stderr: [], machine_path: [], progress_bar: [], clipped: [], unresolved_reference: [],
-                    raw_value: [], open_code: []};
+                    raw_value: [], open_code: [], search_boxes: []};
   for (const e of column.querySelectorAll('.output.stderr, .output.traceback, .stderr')) {
     problems.stderr.push(short(e));
   }
@@ -187,6 +187,11 @@ PAGE_CHECKS_JS = r"""
       problems.open_code.push(short(cell.querySelector('.cell_input')));
     }
   }
+  // one search box per page (pydata-sphinx-theme adds a second one to the header unless configured)
+  const boxes = [...document.querySelectorAll('.search-button-field, form.bd-search')]
+    .filter(e => e.getClientRects().length && getComputedStyle(e).visibility !== 'hidden' && !e.closest('.search-button__wrapper'));
+  if (boxes.length > 1) problems.search_boxes.push(boxes.length + ' search boxes');
+  for (const k of Object.keys(problems)) problems[k] = [...new Set(problems[k])];
   return problems;
 }
 """
@@ -265,6 +270,7 @@ BAD_PAGE = """<!doctype html><html><head><meta name="viewport" content="width=de
 </div></div>
 <mjx-container display="true" style="display:block; overflow:hidden"><div class="wide">x = a very long equation</div></mjx-container>
 <p><span class="xref std std-doc">03_nondimensional</span> and <a href="#nowhere">a dangling anchor</a></p>
+<form class="bd-search">one</form><button class="search-button-field">two</button>
 </article></main></body></html>"""
 
 
@@ -276,7 +282,7 @@ def test_checks_catch_a_bad_page(browser, tmp_path):
         page.set_content(BAD_PAGE)
         problems = page_problems(page)
         assert set(problems) == {"stderr", "machine_path", "progress_bar", "clipped", "unresolved_reference",
-                                 "raw_value", "open_code"}, problems
+                                 "raw_value", "open_code", "search_boxes"}, problems
         assert len(problems["clipped"]) == 2, problems["clipped"]    # the table and the equation
         assert len(problems["progress_bar"]) == 2                    # the tqdm text and the widget state
         assert narrow_overflow(page) > 0                             # 600 px article in a 390 px viewport
