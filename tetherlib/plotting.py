@@ -103,17 +103,18 @@ def plot_attitude_surface(ax, result):
     roll, pitch = np.meshgrid(result.roll_deg, result.pitch_deg)
     ax.plot_surface(roll, pitch, 100.0 * result.final_length, cmap="gray", vmin=-20, vmax=100,
                     edgecolor="0.3", linewidth=0.2)
-    # ticks on the data's ±90° (not matplotlib's ±100), few enough that corner labels never touch
+    # ticks on the data's ±90° (not matplotlib's ±100); the φ₀ = 90° and θ₀ = −90° ticks share the front
+    # corner, so θ₀ is labelled from −45° up: no two labels run together there
     ax.set_xlim(-90, 90)
     ax.set_ylim(-90, 90)
     ax.set_xticks([-90, 0, 90])
-    ax.set_yticks([-90, 0, 90])
+    ax.set_yticks([-45, 0, 45, 90])
     ax.set_zlim(0, 100)
     ax.set_zticks([0, 50, 100])
     ax.tick_params(labelsize=8, pad=0)
     ax.set_xlabel(r"$\varphi_0$ (deg)", fontsize=8, labelpad=-2)
     ax.set_ylabel(r"$\theta_0$ (deg)", fontsize=8, labelpad=-2)
-    ax.set_zlabel(r"$\tilde L$ (% of $L_f$)", fontsize=8, labelpad=-2)
+    ax.set_zlabel(r"$\tilde L$ (%)", fontsize=8, labelpad=-4)
 
 
 def _quantity(grid, quantity):
@@ -220,6 +221,7 @@ def plot_log_map(ax, grid, quantity="AD", style="paper", marks=(), contours=(25.
 def attitude_figure(result, title="", width_in=COLUMN_WIDTH_IN):
     """One paper figure: 3-D surface (a) and shaded map (b) side by side, ``width_in`` wide."""
     figure = plt.figure(figsize=(width_in, 0.45 * width_in), layout="constrained")
+    figure.get_layout_engine().set(wspace=0.08)
     surface = figure.add_subplot(1, 2, 1, projection="3d")
     plot_attitude_surface(surface, result)
     surface.set_title("(a)", fontsize=9)
