@@ -198,23 +198,25 @@ PAGE_CHECKS_JS = r"""
 
 INTERNAL_LINKS_JS = r"""
 async () => {
-  const base = location.origin;
-  const targets = new Map();
+  const here = location.href.split('#')[0];
+  const targets = new Set();
   for (const a of document.querySelectorAll('article a[href], nav a[href]')) {
     const url = new URL(a.getAttribute('href'), location.href);
-    if (url.origin !== base || url.href.split('#')[0] === location.href.split('#')[0]) continue;
-    targets.set(url.href.split('#')[0], url.hash.slice(1));
+    if (url.origin === location.origin && url.href.split('#')[0] !== here) targets.add(url.href);
   }
+  const pages = new Map();
   const missing = [];
-  for (const [url, hash] of targets) {
-    const response = await fetch(url);
-    if (!response.ok) { missing.push(url + ' (' + response.status + ')'); continue; }
-    if (hash && url.endsWith('.html')) {
-      const html = await response.text();
-      if (!html.includes('id="' + decodeURIComponent(hash) + '"')) missing.push(url + '#' + hash);
+  for (const target of targets) {
+    const [url, hash] = [target.split('#')[0], target.split('#')[1] || ''];
+    if (!pages.has(url)) {
+      const response = await fetch(url);
+      pages.set(url, response.ok ? await response.text() : response.status);
     }
+    const page = pages.get(url);
+    if (typeof page === 'number') missing.push(url + ' (' + page + ')');
+    else if (hash && url.endsWith('.html') && !page.includes('id="' + decodeURIComponent(hash) + '"')) missing.push(target);
   }
-  return missing;
+  return [...new Set(missing)];
 }
 """
 
@@ -287,9 +289,30 @@ def test_checks_catch_a_bad_page(browser, tmp_path):
         assert len(problems["progress_bar"]) == 2                    # the tqdm text and the widget state
         assert narrow_overflow(page) > 0                             # 600 px article in a 390 px viewport
         (tmp_path / "ok.html").write_text('<p id="here">here</p>')
-        page.goto((tmp_path / "ok.html").as_uri())
-        clean = page_problems(page)
-        assert clean == {}, clean
+        (tmp_path / "links.html").write_text('<article><a href="ok.html#here">fine</a> <a href="ok.html#gone">no anchor</a> '
+                                             '<a href="missing.html">no page</a></article>')
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        server = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
+                                   "--directory", str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            for _ in range(100):
+                try:
+                    urllib.request.urlopen(f"http://127.0.0.1:{port}/ok.html", timeout=1)
+                    break
+                except OSError:
+                    time.sleep(0.1)
+            page.goto(f"http://127.0.0.1:{port}/links.html")
+            missing = page.evaluate(INTERNAL_LINKS_JS)
+            assert sorted(missing) == [f"http://127.0.0.1:{port}/missing.html (404)",
+                                       f"http://127.0.0.1:{port}/ok.html#gone"], missing
+            page.goto(f"http://127.0.0.1:{port}/ok.html")
+            clean = page_problems(page)
+            assert clean == {}, clean
+        finally:
+            server.terminate()
+            server.wait(timeout=10)
     finally:
         context.close()
 
