@@ -200,14 +200,15 @@ def plot_log_map(ax, grid, quantity="AD", style="paper", marks=(), contours=(25.
     ax.set_ylim(y[0], y[-1])
     for axis in (ax.xaxis, ax.yaxis):
         log_axis_ticks(axis)
-    ax.tick_params(axis="x", labelrotation=90)
     ax.grid(which="major", color="0.5", linewidth=0.4, alpha=0.6)
     finite = np.isfinite(values)
     levels = [level for level in contours if finite.any() and values[finite].min() < level < values[finite].max()]
     if levels and min(values.shape) >= 2:
         lines = ax.contour(grid.lp0, grid.tension, np.where(finite, values, 0.0), levels=levels,
                            colors="tab:orange", linewidths=0.9)
-        ax.clabel(lines, fmt=lambda v: f"{v:g} %", fontsize=8, inline=True)
+        for label in ax.clabel(lines, fmt=lambda v: f"{v:g} %", fontsize=8, inline=True):
+            label.set_bbox(LABEL_BOX)
+            label.set_color("black")
     ax.set_xlabel(r"$\tilde L^{\prime}_0$")
     ax.set_ylabel(r"$\tilde T_0$")
     for lp0, tension, label, *colour in marks:
