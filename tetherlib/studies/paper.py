@@ -192,9 +192,11 @@ def figure_index(step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
     entries = []
     readings = {"Fig. 7": "Fig. 7 in the text (Fig. 8 by the captions)",
                 "Fig. 8": "Fig. 8 in the text (Fig. 7 by the captions)"}
-    for c in TABLE_1:
+    for c in sorted(TABLE_1, key=lambda c: int(c.figure.split()[-1])):
         pair = c.nondimensional
-        shows = f"{readings.get(c.figure, c.figure)}: deployment over the IPs, {c.label}"
+        shows = f"deployment over the IPs at {c.label}"
+        if c.figure in readings:
+            shows = f"{readings[c.figure]}: {shows}"
         entries.append(IndexEntry(c.figure, shows, "02_dimensional", "Figs. 3–11", pair,
                                   _printed(c.paper_ad, c.paper_pfd), *computed(pair)))
     entries.append(IndexEntry("Table 1", "AD and PFD of the nine configurations of Figs. 3–11",
