@@ -15,9 +15,8 @@ import pytest
 
 import tetherlib
 from tetherlib import FULL, STOPPED
-from tetherlib import convergence as cv
 from tetherlib.maps import DeploymentMap
-from tetherlib.studies import paper
+from tetherlib.studies import attitude_step, initial_length, paper, settings, stop_detection, tolerance
 
 ROW_3 = paper.TABLE_1[2].nondimensional  # 100 mN, 17.5 kg, 5 m/s
 ROW_6 = paper.TABLE_1[5].nondimensional  # 50 mN, 17.5 kg, 4 m/s (printed twice)
@@ -28,8 +27,8 @@ SLOW = (0.2, 0.1)                        # transition point at the grid's low-le
 
 
 def test_ladder_runs_from_ode45_defaults_to_the_tightest():
-    rtol, atol = cv.tolerance_ladder()
-    assert (rtol[0], atol[0]) == (cv.ODE45_RTOL, cv.ODE45_ATOL) == (1e-3, 1e-6)
+    rtol, atol = tolerance.tolerance_ladder()
+    assert (rtol[0], atol[0]) == (settings.ODE45_RTOL, settings.ODE45_ATOL) == (1e-3, 1e-6)
     assert (rtol[-1], atol[-1]) == (1e-11, 1e-13)
     assert rtol.size == 17
     np.testing.assert_allclose(np.diff(np.log10(rtol)), -0.5)
@@ -41,7 +40,7 @@ def tolerances():
     # pairs of the chapter's ladder: atol = max(1e-3 rtol, 1e-13)
     rtol = np.array([1e-3, 1e-6, 1e-8, 1e-10, 1e-11])
     atol = np.array([1e-6, 1e-9, 1e-11, 1e-13, 1e-13])
-    return cv.tolerance_study([ROW_6[0], SLOW[0]], [ROW_6[1], SLOW[1]], rtol, atol)
+    return tolerance.tolerance_study([ROW_6[0], SLOW[0]], [ROW_6[1], SLOW[1]], rtol, atol)
 
 
 def test_maps_stop_changing_between_the_two_tightest_tolerances(tolerances):
@@ -69,7 +68,7 @@ def test_step_end_detector_converges_only_at_tight_tolerances():
     # the slow corner in Cartesian form settles only at rtol = 1e-8
     rtol = np.array([1e-3, 1e-6, 1e-7, 1e-8, 1e-10, 1e-11])
     atol = np.maximum(1e-3 * rtol, 1e-13)
-    study = cv.tolerance_study([ROW_6[0], SLOW[0]], [ROW_6[1], SLOW[1]], rtol, atol, formulations=("cartesian",),
+    study = tolerance.tolerance_study([ROW_6[0], SLOW[0]], [ROW_6[1], SLOW[1]], rtol, atol, formulations=("cartesian",),
                                samples=1)
     assert study.converged_rtol()[0, 1] == 1e-8
     assert study.count_change[0, 1, 2] > 0
@@ -86,14 +85,14 @@ def test_library_default_is_converged_at_the_slow_corner_where_step_end_detectio
     default = tetherlib.deployment_map(*SLOW, 5.0, 1e-8, 1e-10)
     assert default.full_count == reference.full_count
     assert abs(default.average_deployment - reference.average_deployment) < 1e-5
-    step_end = cv.sampled_stop_map(*SLOW, 5.0, 1e-8, 1e-10, samples=1)
+    step_end = stop_detection.sampled_stop_map(*SLOW, 5.0, 1e-8, 1e-10, samples=1)
     assert step_end.full_count - reference.full_count == 2
     assert step_end.average_deployment - reference.average_deployment == pytest.approx(0.12, abs=0.005)
     # the two extra full deployments are real stops that SciPy sees
     extra = np.argwhere((step_end.outcome == FULL) & (reference.outcome == STOPPED))
     assert len(extra) == 2
     i, j = extra[0]
-    approach = cv.closest_approach(*SLOW, step_end.pitch_deg[i], step_end.roll_deg[j])
+    approach = stop_detection.closest_approach(*SLOW, step_end.pitch_deg[i], step_end.roll_deg[j])
     assert not approach.full and approach.depth < 0
     assert approach.stop_length == pytest.approx(reference.final_length[i, j], abs=1e-6)
 
@@ -104,7 +103,7 @@ def test_ode45_defaults_reproduce_the_printed_pfd_only_with_the_stop_search(tole
     printed = paper.TABLE_1[5].paper_pfd
     assert round(100 * tolerances.full_count[0, 0, -1] / tolerances.count, 2) == printed
     assert np.all(tolerances.full_count[:, 0, 0] == tolerances.full_count[:, 0, -1])
-    study = {form: cv.sampled_stop_study([ROW_6[0]], [ROW_6[1]], 1e-3, 1e-6, (1, 4, 256), formulation=form)
+    study = {form: stop_detection.sampled_stop_study([ROW_6[0]], [ROW_6[1]], 1e-3, 1e-6, (1, 4, 256), formulation=form)
              for form in ("cartesian", "spherical")}
     for form, result in study.items():
         assert round(result.library_full_deployment[0], 2) == printed
@@ -117,26 +116,26 @@ def test_ode45_defaults_reproduce_the_printed_pfd_only_with_the_stop_search(tole
 
 
 def test_missed_stops_are_grazing_stops_that_one_step_jumps_over():
-    missed = cv.missed_stops(*ROW_6, 1e-6, 1e-9, samples=1)
+    missed = stop_detection.missed_stops(*ROW_6, 1e-6, 1e-9, samples=1)
     assert missed.pitch_deg.size == 2
     assert set(missed.roll_deg) == {-60.0, 60.0} and set(missed.pitch_deg) == {5.0}
     assert np.all(missed.final_length == 1.0) and np.all(missed.reference_length < 0.96)
     np.testing.assert_allclose(missed.library_length, missed.reference_length, atol=1e-6)
     # SciPy, without the stop, sees L' dip below zero briefly and shallowly ...
-    window = cv.stop_window(*ROW_6, 5.0, 60.0, end_time=2.0)
+    window = stop_detection.stop_window(*ROW_6, 5.0, 60.0, end_time=2.0)
     assert window.stop_length == pytest.approx(missed.reference_length[0], abs=1e-7)
     assert 0 < window.end - window.start < 0.1 and -0.01 < window.depth < 0
     # ... the step-end run's accepted steps straddle the whole dip ...
-    loose = cv.sampled_stop_trajectory(*ROW_6, 5.0, 60.0, 1e-6, 1e-9, samples=1)
+    loose = stop_detection.sampled_stop_trajectory(*ROW_6, 5.0, 60.0, 1e-6, 1e-9, samples=1)
     assert loose.outcome == FULL
     before = loose.time[loose.time < window.start].max()
     after = loose.time[loose.time > window.start].min()
     assert before < window.start and after > window.end
     # ... and the library, which searches that step, stops at the dip even at ode45's defaults
-    for rtol, atol, form, tolerance in [(1e-6, 1e-9, "cartesian", 1e-6), (1e-3, 1e-6, "cartesian", 2e-4),
+    for rtol, atol, form, allowed in [(1e-6, 1e-9, "cartesian", 1e-6), (1e-3, 1e-6, "cartesian", 2e-4),
                                         (1e-3, 1e-6, "spherical", 1e-3)]:
         run = tetherlib.trajectory(*ROW_6, 5.0, 60.0, rtol, atol, formulation=form)
-        assert run.outcome == STOPPED and run.final_length == pytest.approx(window.stop_length, abs=tolerance)
+        assert run.outcome == STOPPED and run.final_length == pytest.approx(window.stop_length, abs=allowed)
     tight = tetherlib.trajectory(*ROW_6, 5.0, 60.0, 1e-11, 1e-13)
     assert tight.outcome == STOPPED and tight.time[-1] == pytest.approx(window.start, abs=1e-7)
 
@@ -144,11 +143,11 @@ def test_missed_stops_are_grazing_stops_that_one_step_jumps_over():
 def test_sampled_detector_takes_the_library_steps():
     # same stepper, same steps: where no dip is stepped over the maps are identical, bit for bit
     for form in ("cartesian", "spherical"):
-        emulated = cv.sampled_stop_map(*ROW_6, 10.0, 1e-8, 1e-10, samples=1, formulation=form)
+        emulated = stop_detection.sampled_stop_map(*ROW_6, 10.0, 1e-8, 1e-10, samples=1, formulation=form)
         library = tetherlib.deployment_map(*ROW_6, 10.0, 1e-8, 1e-10, formulation=form)
         np.testing.assert_array_equal(emulated.final_length, library.final_length)
         np.testing.assert_array_equal(emulated.steps, library.steps)
-    run = cv.sampled_stop_trajectory(*ROW_3, 20.0, -30.0, 1e-8, 1e-10, samples=4)
+    run = stop_detection.sampled_stop_trajectory(*ROW_3, 20.0, -30.0, 1e-8, 1e-10, samples=4)
     reference = tetherlib.trajectory(*ROW_3, 20.0, -30.0, 1e-8, 1e-10)
     assert run.final_length == reference.final_length and run.steps == reference.steps
     np.testing.assert_array_equal(run.time, reference.time)
@@ -157,10 +156,10 @@ def test_sampled_detector_takes_the_library_steps():
 def test_dense_sign_checks_find_what_the_library_finds():
     # brute force (256 sign checks per step) agrees with the library's minimum search at loose tolerance
     for lp0, tension, form in [(*ROW_6, "spherical"), (*SLOW, "cartesian"), (1.1, 1.4, "spherical")]:
-        dense = cv.sampled_stop_map(lp0, tension, 5.0, 1e-3, 1e-6, samples=256, formulation=form)
+        dense = stop_detection.sampled_stop_map(lp0, tension, 5.0, 1e-3, 1e-6, samples=256, formulation=form)
         library = tetherlib.deployment_map(lp0, tension, 5.0, 1e-3, 1e-6, formulation=form)
         np.testing.assert_allclose(dense.final_length, library.final_length, atol=1e-9)
-        step_end = cv.sampled_stop_map(lp0, tension, 5.0, 1e-3, 1e-6, samples=1, formulation=form)
+        step_end = stop_detection.sampled_stop_map(lp0, tension, 5.0, 1e-3, 1e-6, samples=1, formulation=form)
         assert step_end.full_count >= library.full_count
 
 
@@ -173,28 +172,28 @@ def test_what_still_changes_at_ode45_defaults_is_on_the_edge():
     assert len(flipped) == 2
     i, j = flipped[0]
     assert (loose.pitch_deg[i], abs(loose.roll_deg[j])) == (-10.0, 55.0)
-    approach = cv.closest_approach(*SLOW, -10.0, 55.0)
+    approach = stop_detection.closest_approach(*SLOW, -10.0, 55.0)
     assert not approach.full and -1e-4 < approach.depth < 0
     assert approach.stop_length == pytest.approx(tight.final_length[i, j], abs=1e-7)
     # a full deployment that only just gets there: it would stop 3e-5 of L_f past full length
-    edge = cv.closest_approach(2.3, 3.0, 70.0, 15.0)
+    edge = stop_detection.closest_approach(2.3, 3.0, 70.0, 15.0)
     assert edge.full and 0 < edge.stop_length - 1 < 1e-4 and edge.final_length == 1.0
 
 
 def test_sampled_stop_grid_matches_single_maps_and_caches(tmp_path, monkeypatch):
     monkeypatch.setenv("TETHERLIB_CACHE_DIR", str(tmp_path))
-    grid = cv.sampled_stop_grid([0.2, 1.4], [0.1, 1.1], 1e-3, 1e-6, 1, step_deg=10.0)
+    grid = stop_detection.sampled_stop_grid([0.2, 1.4], [0.1, 1.1], 1e-3, 1e-6, 1, step_deg=10.0)
     assert grid.average_deployment.shape == (2, 2) and grid.count == 19 * 19
-    single = cv.sampled_stop_map(1.4, 0.1, 10.0, 1e-3, 1e-6, samples=1)
+    single = stop_detection.sampled_stop_map(1.4, 0.1, 10.0, 1e-3, 1e-6, samples=1)
     assert grid.average_deployment[0, 1] == pytest.approx(single.average_deployment, abs=1e-12)
     assert grid.full_deployment[0, 1] == pytest.approx(single.full_deployment, abs=1e-12)
     assert len(list(tmp_path.glob("*.npz"))) == 1
-    again = cv.sampled_stop_grid([0.2, 1.4], [0.1, 1.1], 1e-3, 1e-6, 1, step_deg=10.0)
+    again = stop_detection.sampled_stop_grid([0.2, 1.4], [0.1, 1.1], 1e-3, 1e-6, 1, step_deg=10.0)
     np.testing.assert_array_equal(again.average_deployment, grid.average_deployment)
 
 
 def test_grid_tolerance_study_on_a_small_grid():
-    study = cv.grid_tolerance_study([0.2, 1.4], [0.1, 1.1], [(1e-3, 1e-6, "cartesian"), (1e-3, 1e-6, "spherical"),
+    study = tolerance.grid_tolerance_study([0.2, 1.4], [0.1, 1.1], [(1e-3, 1e-6, "cartesian"), (1e-3, 1e-6, "spherical"),
                                                              (1e-11, 1e-13, "cartesian")], step_deg=10.0)
     assert study.average_deployment.shape == (3, 2, 2) and study.count == 19 * 19
     assert np.all(study.ad_change[-1] == 0) and np.all(study.count_change[-1] == 0)
@@ -205,7 +204,7 @@ def test_grid_tolerance_study_on_a_small_grid():
 
 
 def test_transition_points_are_on_the_grid_and_in_the_transition():
-    for lp0, tension in cv.TRANSITION_POINTS:
+    for lp0, tension in settings.TRANSITION_POINTS:
         assert lp0 in paper.GRID_LP0 and tension in paper.GRID_TENSION
         assert 0 < tetherlib.deployment_map(lp0, tension, 10.0).full_deployment < 100
 
@@ -229,7 +228,7 @@ def test_trapezoid_rule_is_second_order_and_the_plain_mean_first_order():
     exact_ad, exact_pfd = 100 * (1 + 2 / math.pi) / 2, 100 / math.pi
 
     def errors(step):
-        means = cv.grid_means(synthetic_map(step, lambda t, p: (1 + np.cos(p)) / 2,
+        means = attitude_step.grid_means(synthetic_map(step, lambda t, p: (1 + np.cos(p)) / 2,
                                             lambda t, p: t**2 + p**2 < 1.0))
         return np.array(means) - [exact_ad, exact_ad, exact_pfd, exact_pfd]
 
@@ -240,7 +239,7 @@ def test_trapezoid_rule_is_second_order_and_the_plain_mean_first_order():
 
 
 def test_trapezoid_weights_sum_to_one_with_half_weight_at_the_ends():
-    weights = cv.trapezoid_weights(tetherlib.attitude_grid(30.0))
+    weights = attitude_step.trapezoid_weights(tetherlib.attitude_grid(30.0))
     assert weights.sum() == pytest.approx(1.0)
     assert weights[0] == weights[-1] == pytest.approx(weights[1] / 2)
 
@@ -249,26 +248,26 @@ def test_trapezoid_weights_sum_to_one_with_half_weight_at_the_ends():
 def test_observed_order_and_richardson_recover_a_power_law(order):
     steps = np.array([5.0, 2.5, 1.0])
     values = 3.0 - 0.4 * steps**order
-    assert cv.observed_order(values, steps) == pytest.approx(order, rel=1e-8)
-    assert cv.richardson(values, steps, order) == pytest.approx(3.0, abs=1e-12)
-    estimate = cv.continuous_estimate(values + 0.1 * steps, values, steps)
+    assert attitude_step.observed_order(values, steps) == pytest.approx(order, rel=1e-8)
+    assert attitude_step.richardson(values, steps, order) == pytest.approx(3.0, abs=1e-12)
+    estimate = attitude_step.continuous_estimate(values + 0.1 * steps, values, steps)
     assert estimate.value == values[-1] and estimate.contains(3.0)
 
 
 def test_observed_order_is_nan_when_the_sequence_is_not_monotone():
-    assert math.isnan(cv.observed_order([1.0, 2.0, 1.5], [5.0, 2.5, 1.0]))
-    assert math.isnan(cv.observed_order([1.0, 1.0, 1.0], [5.0, 2.5, 1.0]))
+    assert math.isnan(attitude_step.observed_order([1.0, 2.0, 1.5], [5.0, 2.5, 1.0]))
+    assert math.isnan(attitude_step.observed_order([1.0, 1.0, 1.0], [5.0, 2.5, 1.0]))
 
 
 def test_step_sequence():
-    assert cv.step_sequence(5.0, 1.0) == (5.0, 2.5, 1.0)
-    assert cv.step_sequence(30.0, 15.0) == (30.0, 22.5, 15.0)
-    assert cv.step_sequence(30.0, 10.0) == (30.0, 15.0, 10.0)
+    assert attitude_step.step_sequence(5.0, 1.0) == (5.0, 2.5, 1.0)
+    assert attitude_step.step_sequence(30.0, 15.0) == (30.0, 22.5, 15.0)
+    assert attitude_step.step_sequence(30.0, 10.0) == (30.0, 15.0, 10.0)
 
 
 @pytest.fixture(scope="module")
 def steps():
-    return cv.step_study([ROW_3[0], SLOW[0]], [ROW_3[1], SLOW[1]], (5.0, 2.5, 1.0, 0.5))
+    return attitude_step.step_study([ROW_3[0], SLOW[0]], [ROW_3[1], SLOW[1]], (5.0, 2.5, 1.0, 0.5))
 
 
 def test_extrapolated_continuous_values_lie_within_the_bars_of_a_finer_grid(steps):
@@ -294,14 +293,14 @@ def test_paper_grid_underestimates_the_continuous_values(steps):
 
 
 def test_initial_length_values():
-    values = cv.initial_length_values()
+    values = initial_length.initial_length_values()
     assert values[0] == pytest.approx(1e-5 / 2850) and values[-1] == pytest.approx(1e-2)
     assert values.size == 7
 
 
 def test_initial_length_is_immaterial_and_acts_linearly():
     lengths = [1e-5 / 2850, 1e-5, 1e-4]
-    study = cv.initial_length_study([ROW_3[0], ROW_6[0]], [ROW_3[1], ROW_6[1]], lengths)
+    study = initial_length.initial_length_study([ROW_3[0], ROW_6[0]], [ROW_3[1], ROW_6[1]], lengths)
     assert study.reference == 0
     assert np.all(np.abs(study.ad_change[:, 1]) < 0.01)       # 1e-5 of L_f vs 1e-5 m: < 0.01 pp
     assert np.all(study.count_change[:, 1:] == 0)
@@ -311,7 +310,7 @@ def test_initial_length_is_immaterial_and_acts_linearly():
 
 
 def test_polar_slope_is_the_closed_form_derivative():
-    study = cv.initial_length_study([ROW_3[0]], [ROW_3[1]], [1e-6, 1e-5], step_deg=30.0)
+    study = initial_length.initial_length_study([ROW_3[0]], [ROW_3[1]], [1e-6, 1e-5], step_deg=30.0)
     eps = 1e-6
     numeric = (tetherlib.polar_final_length(*ROW_3, 2 * eps) - tetherlib.polar_final_length(*ROW_3, eps)) / eps
     assert study.polar_slope[0] == pytest.approx(numeric, rel=1e-5)
@@ -321,43 +320,43 @@ def test_polar_slope_is_the_closed_form_derivative():
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda: cv.tolerance_ladder(points=1), "points must be a whole number in [2, 200], got 1"),
-    (lambda: cv.tolerance_ladder(loosest=1e-9, tightest=1e-3), "tightest must be smaller than loosest"),
-    (lambda: cv.tolerance_study([1.0], [1.0, 2.0]), "lp0 and tension must have the same length, got 1 and 2"),
-    (lambda: cv.tolerance_study([1.0], [1.0], formulations=("polar",)), "formulations must be"),
-    (lambda: cv.tolerance_study([1.0], [1.0], rtol=[1e-3, 1e-6]), "rtol and atol must be given together"),
-    (lambda: cv.tolerance_study([-1.0], [1.0]), "lp0 entry must be in (0, inf), got -1.0"),
-    (lambda: cv.missed_stops(1.0, 1.0, 1e-6, 1e-9, threshold=0.0), "threshold must be in (0, 1], got 0.0"),
-    (lambda: cv.stop_window(1.0, 1.0, 0.0, 0.0, end_time=-1.0), "end_time must be in (0, inf), got -1.0"),
-    (lambda: cv.stop_window(1.0, 1.0, 100.0, 0.0), "pitch_deg must be in [-90, 90], got 100.0"),
-    (lambda: cv.grid_tolerance_study([1.0], [1.0], [(1e-8, 1e-10, "cartesian")]), "settings must hold at least 2"),
-    (lambda: cv.grid_tolerance_study([1.0], [1.0], [(1e-8, 1e-10), (1e-9, 1e-11)]), "each setting must be"),
-    (lambda: cv.step_sequence(1.0, 5.0), "fine_step_deg must be smaller than step_deg, got 5.0 and 1.0"),
-    (lambda: cv.step_sequence(7.0, 1.0), "step_deg must divide 90"),
-    (lambda: cv.step_sequence(5.0, 90 / 19), "no IP step (a divisor of 90) lies strictly between"),
-    (lambda: cv.step_study([1.0], [1.0], (5.0, 1.0, 2.5)), "steps_deg must hold at least 3 strictly decreasing"),
-    (lambda: cv.step_study([1.0], [1.0], (5.0, 2.5, 0.7)), "step_deg must divide 90"),
-    (lambda: cv.trapezoid_weights([0.0, 1.0, 3.0]), "angles_deg must be equally spaced and increasing"),
-    (lambda: cv.observed_order([1.0, 2.0], [2.0, 1.0]), "values and steps must have 3 entries each, got 2 and 2"),
-    (lambda: cv.observed_order([1.0, 2.0, 3.0], [1.0, 2.0, 3.0]), "steps must be strictly decreasing"),
-    (lambda: cv.richardson([1.0, 2.0], [2.0, 1.0], -1.0), "order must be in (0, inf), got -1.0"),
-    (lambda: cv.initial_length_study([1.0], [1.0], [1e-5]), "initial_lengths must have at least 2 entries, got 1"),
-    (lambda: cv.initial_length_study([1.0], [1.0], [1e-5, 1.5]), "initial_lengths entry must be in (0, 1)"),
-    (lambda: cv.initial_length_study([1.0], [1.0], formulation="polar"), "formulation must be one of"),
-    (lambda: cv.sampled_stop_map(1.0, 1.0, samples=0), "samples must be a whole number in [1, 10000], got 0"),
-    (lambda: cv.sampled_stop_map(1.0, 1.0, samples=2.5), "samples must be a whole number in [1, 10000], got 2.5"),
-    (lambda: cv.sampled_stop_map(0.0, 1.0), "lp0 must be in (0, inf), got 0.0"),
-    (lambda: cv.sampled_stop_map(1.0, 1.0, 7.0), "step_deg must divide 90"),
-    (lambda: cv.sampled_stop_map(1.0, 1.0, rtol=1.0), "rtol must be in [1e-13, 0.1), got 1.0"),
-    (lambda: cv.sampled_stop_map(1.0, 1.0, formulation="polar"), "formulation must be one of"),
-    (lambda: cv.sampled_stop_trajectory(1.0, 1.0, 0.0, 91.0), "roll_deg must be in [-90, 90], got 91.0"),
-    (lambda: cv.sampled_stop_study([1.0], [1.0], 1e-3, 1e-6, samples=(1, 0)), "samples must be a whole number"),
-    (lambda: cv.sampled_stop_grid([1.0], [-1.0], 1e-3, 1e-6), "tension_values entry must be in [0, inf), got -1.0"),
-    (lambda: cv.sampled_stop_grid([1.0], [1.0], 1e-3, 1e-6, formulation="polar"), "formulation must be one of"),
-    (lambda: cv.tolerance_study([1.0], [1.0], samples=0), "samples must be a whole number in [1, 10000], got 0"),
-    (lambda: cv.missed_stops(1.0, 1.0, 1e-6, 1e-9, samples=-1), "samples must be a whole number"),
-    (lambda: cv.closest_approach(1.0, 1.0, 0.0, 0.0, max_step=0.0), "max_step must be in (0, inf), got 0.0"),
-    (lambda: cv.closest_approach(1.0, -1.0, 0.0, 0.0), "tension must be in [0, inf), got -1.0"),
+    (lambda: tolerance.tolerance_ladder(points=1), "points must be a whole number in [2, 200], got 1"),
+    (lambda: tolerance.tolerance_ladder(loosest=1e-9, tightest=1e-3), "tightest must be smaller than loosest"),
+    (lambda: tolerance.tolerance_study([1.0], [1.0, 2.0]), "lp0 and tension must have the same length, got 1 and 2"),
+    (lambda: tolerance.tolerance_study([1.0], [1.0], formulations=("polar",)), "formulations must be"),
+    (lambda: tolerance.tolerance_study([1.0], [1.0], rtol=[1e-3, 1e-6]), "rtol and atol must be given together"),
+    (lambda: tolerance.tolerance_study([-1.0], [1.0]), "lp0 entry must be in (0, inf), got -1.0"),
+    (lambda: stop_detection.missed_stops(1.0, 1.0, 1e-6, 1e-9, threshold=0.0), "threshold must be in (0, 1], got 0.0"),
+    (lambda: stop_detection.stop_window(1.0, 1.0, 0.0, 0.0, end_time=-1.0), "end_time must be in (0, inf), got -1.0"),
+    (lambda: stop_detection.stop_window(1.0, 1.0, 100.0, 0.0), "pitch_deg must be in [-90, 90], got 100.0"),
+    (lambda: tolerance.grid_tolerance_study([1.0], [1.0], [(1e-8, 1e-10, "cartesian")]), "settings must hold at least 2"),
+    (lambda: tolerance.grid_tolerance_study([1.0], [1.0], [(1e-8, 1e-10), (1e-9, 1e-11)]), "each setting must be"),
+    (lambda: attitude_step.step_sequence(1.0, 5.0), "fine_step_deg must be smaller than step_deg, got 5.0 and 1.0"),
+    (lambda: attitude_step.step_sequence(7.0, 1.0), "step_deg must divide 90"),
+    (lambda: attitude_step.step_sequence(5.0, 90 / 19), "no IP step (a divisor of 90) lies strictly between"),
+    (lambda: attitude_step.step_study([1.0], [1.0], (5.0, 1.0, 2.5)), "steps_deg must hold at least 3 strictly decreasing"),
+    (lambda: attitude_step.step_study([1.0], [1.0], (5.0, 2.5, 0.7)), "step_deg must divide 90"),
+    (lambda: attitude_step.trapezoid_weights([0.0, 1.0, 3.0]), "angles_deg must be equally spaced and increasing"),
+    (lambda: attitude_step.observed_order([1.0, 2.0], [2.0, 1.0]), "values and steps must have 3 entries each, got 2 and 2"),
+    (lambda: attitude_step.observed_order([1.0, 2.0, 3.0], [1.0, 2.0, 3.0]), "steps must be strictly decreasing"),
+    (lambda: attitude_step.richardson([1.0, 2.0], [2.0, 1.0], -1.0), "order must be in (0, inf), got -1.0"),
+    (lambda: initial_length.initial_length_study([1.0], [1.0], [1e-5]), "initial_lengths must have at least 2 entries, got 1"),
+    (lambda: initial_length.initial_length_study([1.0], [1.0], [1e-5, 1.5]), "initial_lengths entry must be in (0, 1)"),
+    (lambda: initial_length.initial_length_study([1.0], [1.0], formulation="polar"), "formulation must be one of"),
+    (lambda: stop_detection.sampled_stop_map(1.0, 1.0, samples=0), "samples must be a whole number in [1, 10000], got 0"),
+    (lambda: stop_detection.sampled_stop_map(1.0, 1.0, samples=2.5), "samples must be a whole number in [1, 10000], got 2.5"),
+    (lambda: stop_detection.sampled_stop_map(0.0, 1.0), "lp0 must be in (0, inf), got 0.0"),
+    (lambda: stop_detection.sampled_stop_map(1.0, 1.0, 7.0), "step_deg must divide 90"),
+    (lambda: stop_detection.sampled_stop_map(1.0, 1.0, rtol=1.0), "rtol must be in [1e-13, 0.1), got 1.0"),
+    (lambda: stop_detection.sampled_stop_map(1.0, 1.0, formulation="polar"), "formulation must be one of"),
+    (lambda: stop_detection.sampled_stop_trajectory(1.0, 1.0, 0.0, 91.0), "roll_deg must be in [-90, 90], got 91.0"),
+    (lambda: stop_detection.sampled_stop_study([1.0], [1.0], 1e-3, 1e-6, samples=(1, 0)), "samples must be a whole number"),
+    (lambda: stop_detection.sampled_stop_grid([1.0], [-1.0], 1e-3, 1e-6), "tension_values entry must be in [0, inf), got -1.0"),
+    (lambda: stop_detection.sampled_stop_grid([1.0], [1.0], 1e-3, 1e-6, formulation="polar"), "formulation must be one of"),
+    (lambda: tolerance.tolerance_study([1.0], [1.0], samples=0), "samples must be a whole number in [1, 10000], got 0"),
+    (lambda: stop_detection.missed_stops(1.0, 1.0, 1e-6, 1e-9, samples=-1), "samples must be a whole number"),
+    (lambda: stop_detection.closest_approach(1.0, 1.0, 0.0, 0.0, max_step=0.0), "max_step must be in (0, inf), got 0.0"),
+    (lambda: stop_detection.closest_approach(1.0, -1.0, 0.0, 0.0), "tension must be in [0, inf), got -1.0"),
 ])
 def test_bad_inputs_raise_one_line_value_errors(call, message):
     with pytest.raises(ValueError) as error:
@@ -367,7 +366,7 @@ def test_bad_inputs_raise_one_line_value_errors(call, message):
 
 
 def test_bad_quantity_and_thresholds():
-    study = cv.StepStudy(lp0=np.array([1.0]), tension=np.array([1.0]), steps_deg=np.array([5.0, 2.5, 1.0]),
+    study = attitude_step.StepStudy(lp0=np.array([1.0]), tension=np.array([1.0]), steps_deg=np.array([5.0, 2.5, 1.0]),
                          ad_plain=np.ones((1, 3)), ad_trapezoid=np.ones((1, 3)), pfd_plain=np.ones((1, 3)),
                          pfd_trapezoid=np.ones((1, 3)), rtol=1e-8, atol=1e-10)
     with pytest.raises(ValueError, match="^quantity must be 'AD' or 'PFD', got 'LD'$"):
@@ -383,14 +382,14 @@ def test_the_grid_corners_that_changed_are_converged_from_rtol_1e_5():
     ladder = [(1e-3, 1e-6, "spherical"), (1e-8, 1e-10, "cartesian"), (1e-3, 1e-6, "cartesian"),
               (1e-4, 1e-7, "cartesian"), (10**-4.5, 10**-7.5, "cartesian"), (1e-9, 1e-12, "cartesian"),
               (1e-10, 1e-13, "cartesian"), (1e-11, 1e-13, "cartesian")]
-    study = cv.grid_tolerance_study(lp0, tension, ladder)
+    study = tolerance.grid_tolerance_study(lp0, tension, ladder)
     moved = ((study.ad_change >= 0.01) | (study.count_change > 0)).sum(axis=(1, 2))
     assert list(moved) == [2, 0, 2, 1, 0, 0, 0, 0]
     assert study.ad_change[1].max() < 1e-6
     reference_ad, reference_pfd = study.average_deployment[-1], study.full_deployment[-1]
     end_moved = []
     for rtol, atol, form in ladder[:-1]:
-        grid = cv.sampled_stop_grid(lp0, tension, rtol, atol, 1, formulation=form, cache=False)
+        grid = stop_detection.sampled_stop_grid(lp0, tension, rtol, atol, 1, formulation=form, cache=False)
         counts = np.rint(np.abs(grid.full_deployment - reference_pfd) * grid.count / 100)
         end_moved.append(int(((np.abs(grid.average_deployment - reference_ad) >= 0.01) | (counts > 0)).sum()))
     # the library's defaults and rtol 1e-9 still have missed stops, rtol 1e-10 none
