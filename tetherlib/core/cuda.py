@@ -1,0 +1,142 @@
+"""The CUDA engine: the CPU kernels recompiled for numba.cuda, one GPU thread per trajectory.
+
+There is one source of the equations and the stepper: the plain Python functions behind the
+``@njit`` dispatchers of :mod:`~tetherlib.core.equations` and :mod:`~tetherlib.core.stepper`
+(``dispatcher.py_func``).  :func:`device_function` re-creates such a function with the same code
+object but a globals dict in which every numba dispatcher it names is replaced by that
+dispatcher's own CUDA device function (recursively, memoised), then compiles it with
+``numba.cuda.jit(device=True)``.  The kernel of :func:`deploy_many_cuda` calls the rebuilt
+:func:`~tetherlib.core.stepper.deploy` exactly as :func:`~tetherlib.core.batch.deploy_many` does.
+
+``numba.cuda`` (package ``numba-cuda``) is imported on first use only, so ``import tetherlib``
+never needs it.  With ``NUMBA_ENABLE_CUDASIM=1`` (set before numba.cuda is first imported) the
+same kernel runs on numba's CUDA simulator, as plain Python on the CPU.
+"""
+
+import types
+
+import numpy as np
+from numba.core.dispatcher import Dispatcher
+
+from .stepper import deploy
+
+THREADS_PER_BLOCK = 128
+"""CUDA block size of :func:`deploy_many_cuda` (one thread per trajectory)."""
+
+_rebuilt = {}
+"""Memo: CPU dispatcher (or ``"deploy_many"``, the kernel) → (rebuilt Python function, CUDA function)."""
+
+
+class CudaUnavailable(ValueError):
+    """``engine="cuda"`` was asked for where no CUDA GPU (nor the simulator) is usable."""
+
+
+def _numba_cuda():
+    """``numba.cuda`` (compiling needs no GPU; launching does, see :func:`check_cuda`)."""
+    try:
+        from numba import cuda
+    except ImportError as error:  # pragma: no cover - numba-cuda is in requirements.txt
+        raise CudaUnavailable(f"engine='cuda' needs the package numba-cuda ({error})") from None
+    return cuda
+
+
+def check_cuda():
+    """``numba.cuda`` if the CUDA engine can run here, else :class:`CudaUnavailable` (a one-line ``ValueError``)."""
+    cuda = _numba_cuda()
+    from numba import config
+
+    if not config.ENABLE_CUDASIM and not cuda.is_available():
+        raise CudaUnavailable("engine='cuda' needs a usable CUDA GPU and driver; none was found "
+                              "(use engine='cpu', or NUMBA_ENABLE_CUDASIM=1 for numba's simulator)")
+    return cuda
+
+
+def rebuild(function, replacements):
+    """``function`` re-created with the same code and closure but ``replacements`` patched into its globals."""
+    namespace = dict(function.__globals__)
+    namespace.update(replacements)
+    copy = types.FunctionType(function.__code__, namespace, function.__name__, function.__defaults__,
+                              function.__closure__)
+    copy.__qualname__ = function.__qualname__
+    copy.__doc__ = function.__doc__
+    copy.__kwdefaults__ = function.__kwdefaults__
+    return copy
+
+
+def device_function(dispatcher):
+    """The CUDA device function compiled from the Python source of the CPU dispatcher ``dispatcher``.
+
+    Every numba dispatcher the function names as a global is replaced, recursively, by its own
+    device function; the result is memoised, so each kernel function is compiled once per process.
+    """
+    if dispatcher in _rebuilt:
+        return _rebuilt[dispatcher][1]
+    cuda = _numba_cuda()
+    function = dispatcher.py_func
+    for cell in function.__closure__ or ():
+        if isinstance(cell.cell_contents, Dispatcher):
+            raise TypeError(f"{function.__qualname__} closes over a numba dispatcher; make it a global")
+    replacements = {name: device_function(value) for name in function.__code__.co_names
+                    if isinstance(value := function.__globals__.get(name), Dispatcher)}
+    python = rebuild(function, replacements)
+    compiled = cuda.jit(device=True, inline=dispatcher.targetoptions.get("inline", "never"))(python)
+    _rebuilt[dispatcher] = (python, compiled)
+    return compiled
+
+
+def rebuilt_functions():
+    """The rebuilt Python functions compiled so far, by name (for tests: what the GPU code calls)."""
+    return {python.__qualname__: python for python, _ in _rebuilt.values()}
+
+
+cuda = None
+"""Placeholder for ``numba.cuda`` in :func:`_deploy_many_kernel`'s source (patched in by :func:`_kernel`)."""
+
+
+def _deploy_many_kernel(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
+                        max_step, max_steps, cartesian, event_checks, no_times, no_states,
+                        final_length, outcome, steps, final_time, end_state):
+    """Thread ``k`` integrates trajectory ``k``: the loop body of :func:`tetherlib.core.batch.deploy_many`."""
+    k = cuda.grid(1)
+    if k < task_parameter.shape[0]:
+        p = task_parameter[k]
+        result = deploy(lp0[p], tension[p], drag[p], task_pitch[k], task_roll[k], initial_length,
+                        rtol, atol, max_step, max_steps, cartesian, event_checks, no_times, no_states)
+        final_length[k] = result[0]
+        outcome[k] = result[1]
+        steps[k] = result[2]
+        final_time[k] = result[3]
+        for i in range(6):
+            end_state[k, i] = result[5][i]
+
+
+def _kernel():
+    """The ``@cuda.jit`` kernel: :func:`_deploy_many_kernel` with ``cuda`` and the device ``deploy`` in its globals."""
+    if "deploy_many" not in _rebuilt:
+        numba_cuda = _numba_cuda()
+        python = rebuild(_deploy_many_kernel, {"cuda": numba_cuda, "deploy": device_function(deploy)})
+        _rebuilt["deploy_many"] = (python, numba_cuda.jit(python))
+    return _rebuilt["deploy_many"][1]
+
+
+def deploy_many_cuda(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
+                     rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps, final_time,
+                     end_state):
+    """:func:`tetherlib.core.batch.deploy_many` on the GPU: same arguments, same outputs (filled in place)."""
+    cuda = check_cuda()
+    kernel = _kernel()
+    count = task_parameter.shape[0]
+    if count == 0:
+        return
+    device = [cuda.to_device(np.ascontiguousarray(array)) for array in
+              (lp0, tension, drag, task_parameter, task_pitch, task_roll)]
+    outputs = [cuda.device_array(array.shape, array.dtype) for array in
+               (final_length, outcome, steps, final_time, end_state)]
+    no_times = cuda.device_array(0, np.float64)
+    no_states = cuda.device_array((0, 6), np.float64)
+    blocks = (count + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
+    kernel[blocks, THREADS_PER_BLOCK](*device, float(initial_length), float(rtol), float(atol), np.inf,
+                                      int(max_steps), bool(cartesian), int(event_checks), no_times, no_states,
+                                      *outputs)
+    for host, result in zip((final_length, outcome, steps, final_time, end_state), outputs):
+        result.copy_to_host(host)
