@@ -10,7 +10,7 @@ import numpy as np
 from . import __version__
 from ._validation import check_number, check_positive
 from .core.constants import INITIAL_LENGTH
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
+from .maps import DEFAULT_ATOL, DEFAULT_RTOL, ENGINES, FORMULATIONS, deployment_map
 from .parameters import effective_mass, orbital_rate, to_nondimensional, to_nondimensional_drag
 
 DESCRIPTION = """\
@@ -87,6 +87,11 @@ def _add_solver_options(parser):
                         help="equations integrated: rotating-frame Cartesian (fast) or the paper's Eqs. 4-6")
 
 
+def _add_engine_option(parser):
+    parser.add_argument("--engine", choices=ENGINES, default="cpu",
+                        help="where to integrate: the CPU cores (default) or an NVIDIA GPU (needs numba-cuda)")
+
+
 def _map_report(result, step_deg):
     worst, best = result.worst, result.best
     return {
@@ -137,7 +142,8 @@ def _print_report(report):
 
 def _run_map(args):
     result = deployment_map(args.lp0, args.tension, args.step_deg, args.rtol, args.atol,
-                            drag=args.drag, initial_length=args.initial_length, formulation=args.formulation)
+                            drag=args.drag, initial_length=args.initial_length, formulation=args.formulation,
+                            engine=args.engine)
     return _map_report(result, args.step_deg)
 
 
@@ -160,7 +166,7 @@ def _run_predict(args):
                                      args.speed_mps)
     drag = to_nondimensional_drag(args.drag_kgpm, length_m, mass)
     result = deployment_map(lp0, tension, args.step_deg, args.rtol, args.atol, drag=drag,
-                            initial_length=args.initial_length, formulation=args.formulation)
+                            initial_length=args.initial_length, formulation=args.formulation, engine=args.engine)
     report = _map_report(result, args.step_deg)
     minutes = 2 * math.pi / orbital_rate(args.altitude_km * 1e3) / 60.0
     report["duration_min"] = {key: value * minutes for key, value in report["duration_orbits"].items()}
@@ -177,7 +183,7 @@ def _run_sweep(args):
         raise ValueError(f"out must be a path ending in .npz, got {args.out!r}")
     result = sweep(args.lp0, args.tension, args.step_deg, args.rtol, args.atol, drag=args.drag,
                    initial_length=args.initial_length, formulation=args.formulation,
-                   progress=not args.quiet, cache=not args.no_cache)
+                   progress=not args.quiet, cache=not args.no_cache, engine=args.engine)
     result.to_npz(args.out)
     return {"out": args.out, "lp0_count": int(result.lp0.size), "tension_count": int(result.tension.size),
             "failed": int(result.failed_count.sum()),
@@ -245,6 +251,7 @@ def build_parser():
     map_parser.add_argument("--drag", type=float, default=0.0,
                             help="nondimensional quadratic friction k in T = T0 + k L'^2 (>= 0, default 0)")
     _add_solver_options(map_parser)
+    _add_engine_option(map_parser)
     map_parser.add_argument("--json", action="store_true", help="print one JSON object")
     map_parser.set_defaults(run=_run_map)
 
@@ -267,6 +274,7 @@ def build_parser():
     predict.add_argument("--drag-kgpm", type=float, default=0.0,
                          help="quadratic deployer friction k in T = T0 + k v^2, kg/m (>= 0, default 0)")
     _add_solver_options(predict)
+    _add_engine_option(predict)
     predict.add_argument("--json", action="store_true", help="print one JSON object")
     predict.set_defaults(run=_run_predict)
 
@@ -284,6 +292,7 @@ def build_parser():
     sweep_parser.add_argument("--no-cache", action="store_true", help="neither read nor write the result cache")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_solver_options(sweep_parser)
+    _add_engine_option(sweep_parser)
     sweep_parser.add_argument("--json", action="store_true", help="print a JSON summary")
     sweep_parser.set_defaults(run=_run_sweep)
 

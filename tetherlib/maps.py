@@ -46,6 +46,22 @@ def check_options(rtol, atol, initial_length, max_steps, drag, formulation):
     return rtol, atol, initial_length, max_steps, drag, formulation == "cartesian"
 
 
+ENGINES = ("cpu", "cuda")
+"""``"cpu"``: numba's parallel loop (default); ``"cuda"``: the same kernels on an NVIDIA GPU, one thread
+per trajectory (:mod:`tetherlib.core.cuda`; needs ``numba-cuda`` and a GPU, or numba's simulator)."""
+
+
+def check_engine(engine):
+    """``engine`` if it is one of :data:`ENGINES` and can run here, else a one-line ``ValueError``."""
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "cuda":
+        from .core.cuda import check_cuda
+
+        check_cuda()
+    return engine
+
+
 def check_pair(lp0, tension):
     lp0 = check_positive("lp0", lp0)
     tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
@@ -65,11 +81,12 @@ class Integrated(NamedTuple):
 
 
 def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, max_steps, cartesian=True,
-                      event_checks=0):
+                      event_checks=0, engine="cpu"):
     """Run every distinct trajectory of ``reduced`` for every parameter set.
 
     ``lp0``, ``tension``, ``drag`` are equal-length arrays (one entry per parameter
-    set).  Returns an :class:`Integrated` whose arrays have shape ``(n_sets, n_tasks)``.
+    set); ``engine`` is one of :data:`ENGINES` (checked by the caller).  Returns an
+    :class:`Integrated` whose arrays have shape ``(n_sets, n_tasks)``.
     """
     n_sets = lp0.size
     n_tasks = reduced.task_pitch_deg.size
@@ -81,9 +98,12 @@ def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, m
     steps = np.empty(n_sets * n_tasks, dtype=np.int64)
     final_time = np.empty(n_sets * n_tasks)
     end_state = np.empty((n_sets * n_tasks, 6))
-    deploy_many(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
-                task_pitch, task_roll, initial_length, rtol, atol, max_steps, cartesian,
-                event_checks, final_length, outcome, steps, final_time, end_state)
+    kernel = deploy_many
+    if engine == "cuda":
+        from .core.cuda import deploy_many_cuda as kernel
+    kernel(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
+           task_pitch, task_roll, initial_length, rtol, atol, max_steps, cartesian,
+           event_checks, final_length, outcome, steps, final_time, end_state)
     shape = (n_sets, n_tasks)
     return Integrated(final_length.reshape(shape), outcome.reshape(shape), steps.reshape(shape),
                       final_time.reshape(shape), end_state.reshape(shape + (6,)))
@@ -205,7 +225,7 @@ class DeploymentMap:
 
 def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
                    drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-                   use_symmetry=True, formulation="cartesian"):
+                   use_symmetry=True, formulation="cartesian", engine="cpu"):
     """Deployment over the grid of initial positions for one (L̃′₀, T̃₀) (Figs. 3–11).
 
     Parameters
@@ -230,6 +250,9 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
     formulation : {"cartesian", "spherical"}
         Which of the two equivalent forms of the model to integrate (see
         :mod:`tetherlib.core.equations`); both give the same map to the tolerance.
+    engine : {"cpu", "cuda"}
+        Where the trajectories are integrated (:data:`ENGINES`): the CPU cores, or an NVIDIA GPU
+        running the same kernel source (final lengths equal to rounding, not bit for bit).
 
     Returns
     -------
@@ -238,11 +261,12 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
     lp0, tension = check_pair(lp0, tension)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    engine = check_engine(engine)
     angles = attitude_grid(step_deg)
     reduced = reduce_grid(angles, angles, use_symmetry=bool(use_symmetry))
     run = integrate_reduced(
         np.array([lp0]), np.array([tension]), np.array([drag]), reduced, initial_length, rtol, atol, max_steps,
-        cartesian)
+        cartesian, engine=engine)
     source = reduced.source
     mirrored = reduced.task_roll_deg[source] != angles[None, :]
     folded = reduced.task_pitch_deg[source] != angles[:, None]

@@ -17,9 +17,19 @@ from ._validation import check_array, check_number
 from .core.constants import INITIAL_LENGTH
 from .core.grid import reduce_grid
 from .core.stepper import FAILED, FULL
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, integrate_reduced
+from .maps import (
+    DEFAULT_ATOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    attitude_grid,
+    check_engine,
+    check_options,
+    integrate_reduced,
+)
 
 TRAJECTORIES_PER_CHUNK = 60_000
+CUDA_TRAJECTORIES_PER_CHUNK = 4_000_000
+"""Trajectories per kernel launch with ``engine="cuda"`` (a GPU needs ~10⁶ threads in flight)."""
 
 
 @dataclass(frozen=True)
@@ -106,7 +116,7 @@ def log_values(low, high, count):
 
 def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-          formulation="cartesian", keep_maps=False, progress=True, cache=True):
+          formulation="cartesian", keep_maps=False, progress=True, cache=True, engine="cpu"):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -123,6 +133,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         Show a tqdm progress bar.
     cache : bool
         Read/write the on-disk cache (:mod:`tetherlib.cache`).
+    engine : {"cpu", "cuda"}
+        As for :func:`tetherlib.deployment_map` (part of the cache key).
 
     Returns
     -------
@@ -132,11 +144,12 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    engine = check_engine(engine)
     angles = attitude_grid(step_deg)
     settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
                     initial_length=initial_length, formulation=formulation, max_steps=max_steps)
     key = disk_cache.cache_key("sweep", lp0=lp0_values, tension=tension_values, keep_maps=bool(keep_maps),
-                               **settings)
+                               engine=engine, **settings)
     if cache:
         stored = disk_cache.load(key)
         if stored is not None:
@@ -153,14 +166,14 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     failed = np.empty(n_sets, dtype=np.int64)
     mean_steps = np.empty(n_sets)
     maps = np.empty((n_sets,) + reduced.source.shape) if keep_maps else None
-    chunk = max(1, TRAJECTORIES_PER_CHUNK // n_tasks)
+    chunk = max(1, (CUDA_TRAJECTORIES_PER_CHUNK if engine == "cuda" else TRAJECTORIES_PER_CHUNK) // n_tasks)
     with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", disable=not progress) as bar:
         for start in range(0, n_sets, chunk):
             part = slice(start, min(start + chunk, n_sets))
             lp0_part = lp0_flat[part]
             final, outcome, steps = integrate_reduced(
                 lp0_part, tension_flat[part], np.full(lp0_part.size, drag), reduced,
-                initial_length, rtol, atol, max_steps, cartesian)[:3]
+                initial_length, rtol, atol, max_steps, cartesian, engine=engine)[:3]
             failed_here = (outcome == FAILED) @ reduced.weight
             average[part] = np.where(failed_here > 0, np.nan, 100.0 * (np.nan_to_num(final) @ weight) / total)
             full[part] = np.where(failed_here > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total)

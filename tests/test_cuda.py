@@ -1,0 +1,201 @@
+"""The GPU engine (``engine="cuda"``, :mod:`tetherlib.core.cuda`) without a GPU.
+
+* ``test_sim_*``: the CUDA kernel run on numba's CUDA simulator gives the CPU engine's maps and
+  sweeps.  The simulator must be switched on before ``numba.cuda`` is first imported, so
+  :func:`test_under_the_simulator` runs them in a fresh pytest with ``NUMBA_ENABLE_CUDASIM=1``;
+  in this process they skip.
+* The simulator runs kernels as Python, so a kernel that still called a CPU dispatcher would
+  "work" there: :func:`test_no_cpu_dispatcher_is_reachable_from_the_cuda_build` walks the globals of
+  everything the CUDA build calls.
+* ``test_ptx_*``: the whole kernel compiled to PTX for an sm_90 GPU (NVVM needs no driver; only
+  numba's lookup of the current GPU's compute capability is stubbed), in a fresh process.
+"""
+
+import os
+import subprocess
+import sys
+import types
+
+import numpy as np
+import pytest
+
+import tetherlib
+from tetherlib import cli
+from tetherlib.core import cuda as gpu
+from tetherlib.core import stepper
+from tetherlib.core.grid import reduce_grid
+from tetherlib.maps import deployment_map, integrate_reduced
+from tetherlib.sweeps import sweep
+
+numba_cuda = pytest.importorskip("numba.cuda", reason="numba-cuda is not installed")
+from numba import config  # noqa: E402
+from numba.core.dispatcher import Dispatcher  # noqa: E402
+
+SIMULATOR = bool(config.ENABLE_CUDASIM)
+needs_simulator = pytest.mark.skipif(not SIMULATOR, reason="runs under NUMBA_ENABLE_CUDASIM=1 (test_under_the_simulator)")
+TOLERANCE = 1e-9
+"""Largest difference in final length per IP allowed between the engines (the issue's figure)."""
+
+# (lp0, tension, options): pairs whose 30° maps mix full and stopped deployments, one with friction
+# growing with speed, one in the paper's spherical form of the equations.
+CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 0.3, {"formulation": "spherical"})]
+
+
+def _run_pytest(selection, simulator):
+    env = dict(os.environ)
+    env.pop("NUMBA_ENABLE_CUDASIM", None)
+    if simulator:
+        env["NUMBA_ENABLE_CUDASIM"] = "1"
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", __file__, "-k", selection],
+                          capture_output=True, text=True, env=env, timeout=600)
+
+
+@pytest.mark.skipif(SIMULATOR, reason="this is the simulator run")
+def test_under_the_simulator():
+    out = _run_pytest("test_sim_", simulator=True)
+    assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-2000:]
+    assert " passed" in out.stdout and "skipped" not in out.stdout, out.stdout[-2000:]
+
+
+@needs_simulator
+@pytest.mark.parametrize("lp0, tension, options", CASES)
+def test_sim_map_equals_cpu(lp0, tension, options):
+    cpu = deployment_map(lp0, tension, step_deg=30, **options)
+    cuda = deployment_map(lp0, tension, step_deg=30, engine="cuda", **options)
+    assert 0 < cpu.full_count < cpu.count  # the cases mix both outcomes
+    np.testing.assert_array_equal(cuda.outcome, cpu.outcome)
+    assert np.max(np.abs(cuda.final_length - cpu.final_length)) <= TOLERANCE
+    np.testing.assert_allclose(cuda.duration, cpu.duration, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(cuda.end_roll_deg, cpu.end_roll_deg, rtol=0, atol=1e-7)
+
+
+@needs_simulator
+def test_sim_sampled_event_detector_equals_cpu():
+    """The ``event_checks ≥ 1`` path (``ode45``-like detectors, used by the studies) on the device."""
+    reduced = reduce_grid(tetherlib.attitude_grid(30), tetherlib.attitude_grid(30))
+    args = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), np.zeros(2), reduced, 1e-5, 1e-6, 1e-9, 100_000)
+    for checks in (1, 3):
+        cpu = integrate_reduced(*args, event_checks=checks)
+        cuda = integrate_reduced(*args, event_checks=checks, engine="cuda")
+        np.testing.assert_array_equal(cuda.outcome, cpu.outcome)
+        assert np.max(np.abs(cuda.final_length - cpu.final_length)) <= TOLERANCE
+
+
+@needs_simulator
+def test_sim_sweep_equals_cpu():
+    lp0, tension = [1.2, 1.8332], [0.3, 2.1891]
+    cpu = sweep(lp0, tension, step_deg=45, keep_maps=True, progress=False, cache=False)
+    cuda = sweep(lp0, tension, step_deg=45, keep_maps=True, progress=False, cache=False, engine="cuda")
+    assert np.max(np.abs(cuda.final_length - cpu.final_length)) <= TOLERANCE
+    np.testing.assert_array_equal(cuda.full_deployment, cpu.full_deployment)
+    np.testing.assert_allclose(cuda.average_deployment, cpu.average_deployment, rtol=0, atol=1e-7)
+    assert np.any((cpu.full_deployment > 0) & (cpu.full_deployment < 100))  # not a trivial grid
+
+
+def _python_function(value):
+    """The Python function behind a CUDA device function (real dispatcher or the simulator's)."""
+    return getattr(value, "py_func", None) or getattr(value, "fn", None)
+
+
+def _cpu_dispatchers_reachable(function, seen=None):
+    """Names (``function.global``) of CPU numba dispatchers or tetherlib modules that ``function`` can reach.
+
+    Follows every global named in its code (and nested code), its closure cells and, recursively,
+    the CUDA device functions it calls.
+    """
+    seen = set() if seen is None else seen
+    if function in seen:
+        return []
+    seen.add(function)
+    names, stack = set(), [function.__code__]
+    while stack:
+        code = stack.pop()
+        names.update(code.co_names)
+        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
+    values = [(name, function.__globals__[name]) for name in sorted(names) if name in function.__globals__]
+    values += [(f"<closure {i}>", cell.cell_contents) for i, cell in enumerate(function.__closure__ or ())]
+    found = []
+    for name, value in values:
+        where = f"{function.__qualname__}.{name}"
+        if isinstance(value, Dispatcher):
+            found.append(where)
+        elif isinstance(value, types.ModuleType) and value.__name__.startswith("tetherlib"):
+            found.append(where)  # an attribute of it could be a dispatcher
+        elif (callee := _python_function(value)) is not None and callee is not function:
+            found += _cpu_dispatchers_reachable(callee, seen)
+    return found
+
+
+def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
+    gpu._kernel()
+    kernel = gpu._rebuilt["deploy_many"][0]
+    assert _cpu_dispatchers_reachable(kernel) == []
+    built = gpu.rebuilt_functions()
+    # Everything deploy calls was rebuilt, down to the equations of motion.
+    assert {"deploy", "_f", "rhs", "rhs_cartesian", "cartesian_from_spherical", "initial_step", "_locate_event",
+            "_locate_sampled_event", "_crossing", "_lowest_rate", "_dense_state"} <= set(built)
+    # ... and the check sees a CPU dispatcher where there is one: the source kernels themselves.
+    assert "deploy.initial_step" in _cpu_dispatchers_reachable(stepper.deploy.py_func)
+    assert "_deploy_many_kernel.deploy" in _cpu_dispatchers_reachable(gpu._deploy_many_kernel)
+
+
+def test_rebuilt_functions_share_the_kernel_code():
+    """One source: each device function runs the very code object of its CPU kernel."""
+    gpu._kernel()
+    for dispatcher, (python, _) in gpu._rebuilt.items():
+        if dispatcher != "deploy_many":
+            assert python.__code__ is dispatcher.py_func.__code__
+
+
+PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, f8, i8, b1, i8, f1, f2, f1, int8[::1], i1, f1, f2"
+
+
+@pytest.mark.skipif(SIMULATOR, reason="the simulator does not compile")
+@pytest.mark.slow
+def test_ptx_of_the_whole_kernel_compiles():
+    """Typing, lowering and NVVM for the CUDA target, in a fresh process (~15 s; no GPU needed)."""
+    script = f"""
+import types
+import numba.cuda.dispatcher
+from numba import cuda, types as t
+numba.cuda.dispatcher.get_current_device = lambda: types.SimpleNamespace(compute_capability=(9, 0))
+from tetherlib.core import cuda as gpu
+from tetherlib.core import stepper
+from tetherlib.core.grid import reduce_grid
+from tetherlib.core.stepper import deploy
+f1, f2, i1, f8, i8, b1, int8 = t.float64[::1], t.float64[:, ::1], t.int64[::1], t.float64, t.int64, t.boolean, t.int8
+kernel = gpu.rebuild(gpu._deploy_many_kernel, {{"cuda": cuda, "deploy": gpu.device_function(deploy)}})
+ptx, _ = cuda.compile_ptx(kernel, ({PTX_SIGNATURE}), cc=(9, 0))
+print("entry", ".entry" in ptx, "lines", ptx.count(chr(10)))
+"""
+    env = dict(os.environ)
+    env.pop("NUMBA_ENABLE_CUDASIM", None)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
+    if "DynamicLibNotFoundError" in out.stderr or "NvvmSupportError" in out.stderr:
+        pytest.skip("NVVM/NVRTC libraries not installed (nvidia-cuda-nvcc-cu12, nvidia-cuda-nvrtc-cu12)")
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "entry True" in out.stdout
+
+
+def test_engine_is_validated():
+    for bad in ("gpu", None, "CUDA"):
+        with pytest.raises(ValueError, match=r"^engine must be one of cpu, cuda, got"):
+            deployment_map(1.8, 1.0, step_deg=45, engine=bad)
+        with pytest.raises(ValueError, match=r"^engine must be one of cpu, cuda, got"):
+            sweep([1.8], [1.0], step_deg=45, engine=bad, progress=False, cache=False)
+
+
+@pytest.mark.skipif(SIMULATOR, reason="the simulator counts as usable CUDA")
+def test_cuda_without_a_gpu_is_a_one_line_error(capsys):
+    if numba_cuda.is_available():
+        pytest.skip("this machine has a usable CUDA GPU")
+    with pytest.raises(ValueError, match="engine='cuda' needs a usable CUDA GPU") as error:
+        deployment_map(1.8, 1.0, step_deg=45, engine="cuda")
+    assert "\n" not in str(error.value)
+    assert cli.main(["map", "--lp0", "1.8", "--tension", "1", "--step-deg", "45", "--engine", "cuda"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs a usable CUDA GPU" in err
+    with pytest.raises(SystemExit) as exit_code:
+        cli.main(["sweep", "--lp0", "1.8", "--tension", "1", "--out", "x.npz", "--engine", "gpu"])
+    assert exit_code.value.code == 2
+    assert "--engine" in capsys.readouterr().err
