@@ -107,12 +107,8 @@ def _cpu_dispatchers_reachable(function, seen=None):
     if function in seen:
         return []
     seen.add(function)
-    names, stack = set(), [function.__code__]
-    while stack:
-        code = stack.pop()
-        names.update(code.co_names)
-        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
-    values = [(name, function.__globals__[name]) for name in sorted(names) if name in function.__globals__]
+    names = gpu.global_names(function.__code__)
+    values = [(name, function.__globals__[name]) for name in names if name in function.__globals__]
     values += [(f"<closure {i}>", cell.cell_contents) for i, cell in enumerate(function.__closure__ or ())]
     found = []
     for name, value in values:
@@ -199,3 +195,12 @@ def test_cuda_without_a_gpu_is_a_one_line_error(capsys):
         cli.main(["sweep", "--lp0", "1.8", "--tension", "1", "--out", "x.npz", "--engine", "gpu"])
     assert exit_code.value.code == 2
     assert "--engine" in capsys.readouterr().err
+
+
+def test_the_cpu_engine_never_imports_numba_cuda():
+    script = ("import sys, tetherlib; tetherlib.deployment_map(1.8, 1.0, step_deg=45); "
+              "tetherlib.sweep([1.8], [1.0], step_deg=45, progress=False, cache=False); "
+              "print(sorted(m for m in sys.modules if m.startswith('numba.cuda')))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"

@@ -63,6 +63,16 @@ def rebuild(function, replacements):
     return copy
 
 
+def global_names(code):
+    """Every global name ``code`` (or a code object nested in it) may load."""
+    names, stack = set(), [code]
+    while stack:
+        code = stack.pop()
+        names.update(code.co_names)
+        stack.extend(const for const in code.co_consts if isinstance(const, types.CodeType))
+    return sorted(names)
+
+
 def device_function(dispatcher):
     """The CUDA device function compiled from the Python source of the CPU dispatcher ``dispatcher``.
 
@@ -76,7 +86,7 @@ def device_function(dispatcher):
     for cell in function.__closure__ or ():
         if isinstance(cell.cell_contents, Dispatcher):
             raise TypeError(f"{function.__qualname__} closes over a numba dispatcher; make it a global")
-    replacements = {name: device_function(value) for name in function.__code__.co_names
+    replacements = {name: device_function(value) for name in global_names(function.__code__)
                     if isinstance(value := function.__globals__.get(name), Dispatcher)}
     python = rebuild(function, replacements)
     compiled = cuda.jit(device=True, inline=dispatcher.targetoptions.get("inline", "never"))(python)
@@ -119,24 +129,34 @@ def _kernel():
     return _rebuilt["deploy_many"][1]
 
 
+def _on_device(cuda, array):
+    """``array`` itself if it is already a device array, else a copy on the device."""
+    return array if hasattr(array, "copy_to_host") else cuda.to_device(np.ascontiguousarray(array))
+
+
 def deploy_many_cuda(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
                      rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps, final_time,
                      end_state):
-    """:func:`tetherlib.core.batch.deploy_many` on the GPU: same arguments, same outputs (filled in place)."""
+    """:func:`tetherlib.core.batch.deploy_many` on the GPU: same arguments, same outputs (filled in place).
+
+    Any array may also be a numba device array: inputs are then not copied, and device outputs are
+    written on the device without a copy back (synchronise before reading them; for benchmarks).
+    """
     cuda = check_cuda()
     kernel = _kernel()
     count = task_parameter.shape[0]
     if count == 0:
         return
-    device = [cuda.to_device(np.ascontiguousarray(array)) for array in
-              (lp0, tension, drag, task_parameter, task_pitch, task_roll)]
-    outputs = [cuda.device_array(array.shape, array.dtype) for array in
-               (final_length, outcome, steps, final_time, end_state)]
+    inputs = [_on_device(cuda, array) for array in (lp0, tension, drag, task_parameter, task_pitch, task_roll)]
+    hosts = (final_length, outcome, steps, final_time, end_state)
+    outputs = [array if hasattr(array, "copy_to_host") else cuda.device_array(array.shape, array.dtype)
+               for array in hosts]
     no_times = cuda.device_array(0, np.float64)
     no_states = cuda.device_array((0, 6), np.float64)
     blocks = (count + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
-    kernel[blocks, THREADS_PER_BLOCK](*device, float(initial_length), float(rtol), float(atol), np.inf,
+    kernel[blocks, THREADS_PER_BLOCK](*inputs, float(initial_length), float(rtol), float(atol), np.inf,
                                       int(max_steps), bool(cartesian), int(event_checks), no_times, no_states,
                                       *outputs)
-    for host, result in zip((final_length, outcome, steps, final_time, end_state), outputs):
-        result.copy_to_host(host)
+    for host, result in zip(hosts, outputs):
+        if result is not host:
+            result.copy_to_host(host)
