@@ -12,6 +12,7 @@
 """
 
 import os
+import pathlib
 import subprocess
 import sys
 import types
@@ -204,3 +205,20 @@ def test_the_cpu_engine_never_imports_numba_cuda():
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "[]"
+
+
+BENCH = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "bench_gpu.py"
+
+
+@pytest.mark.skipif(SIMULATOR, reason="run from the main test process")
+def test_bench_gpu_without_a_gpu_says_so_and_its_checks_run_on_the_simulator():
+    env = dict(os.environ)
+    env.pop("NUMBA_ENABLE_CUDASIM", None)
+    if not numba_cuda.is_available():
+        out = subprocess.run([sys.executable, str(BENCH)], capture_output=True, text=True, env=env, timeout=300)
+        assert out.returncode == 0 and "no GPU to benchmark" in out.stdout, out.stdout + out.stderr[-2000:]
+    env["NUMBA_ENABLE_CUDASIM"] = "1"
+    out = subprocess.run([sys.executable, str(BENCH), "--check-on-simulator", "--size", "2", "--step-deg", "45",
+                          "--repeats", "1"], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "IPs over 1e-9: 0 of 100" in out.stdout and "PFD equal at every pair: True" in out.stdout, out.stdout

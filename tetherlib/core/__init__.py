@@ -7,6 +7,7 @@
   on its dense output;
 * :mod:`~tetherlib.core.grid` — the grid of initial positions and its symmetries;
 * :mod:`~tetherlib.core.batch` — many trajectories in parallel (``prange``).
+* :mod:`~tetherlib.core.cuda` — the same kernels rebuilt for numba.cuda (``engine="cuda"``).
 
 Nothing here imports the rest of tetherlib; the validated API is at the package top.
 """
