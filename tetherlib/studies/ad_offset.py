@@ -1,8 +1,8 @@
 """Why the book's AD sits 0.08–0.13 pp above Table 1's: the hypotheses tested (chapter 02).
 
-:func:`ad_offset_study` collects them (tolerances, recorded point, constants, the Eq. 6
-misprint, L(0)); :func:`matching_tension_scale` and :func:`recording_scan` are the scans behind
-two of them.
+:func:`ad_offset_study` collects them: (a) tolerances, (b) the unit of L(0), (c) which point
+is recorded as the final length, (d) other constants, Eq. (6)'s misprint and weighted averages.
+:func:`matching_tension_scale` and :func:`recording_scan` are scans behind two of them.
 """
 
 import math
