@@ -40,7 +40,8 @@ from .core.constants import INITIAL_LENGTH
 from .core.equations import jacobi_integral_cartesian
 from .core.grid import reduce_grid
 from .core.stepper import FULL
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, deployment_map
+from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, deployment_map,
+                   model_arguments)
 from .trajectory import trajectory
 
 
@@ -350,7 +351,7 @@ def threshold_map(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *
         outcome = np.empty(count, dtype=np.int8)
         steps = np.empty(count, dtype=np.int64)
         deploy_many(speeds, np.full(count, tension), np.zeros(count), np.arange(count), pitch, roll,
-                    initial_length, rtol, atol, max_steps, cartesian, 0, final, outcome, steps,
+                    initial_length, rtol, atol, max_steps, *model_arguments(cartesian), 0, final, outcome, steps,
                     np.empty(count), np.empty((count, 6)))
         return outcome == FULL
 

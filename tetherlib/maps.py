@@ -15,6 +15,7 @@ import numpy as np
 from ._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
 from .core.batch import deploy_many
 from .core.constants import INITIAL_LENGTH
+from .core.equations import EXACT, LINEAR, SPHERICAL
 from .core.grid import attitude_angles, reduce_grid
 from .core.stepper import FAILED, FULL, STOPPED
 
@@ -46,6 +47,47 @@ def check_options(rtol, atol, initial_length, max_steps, drag, formulation):
     return rtol, atol, initial_length, max_steps, drag, formulation == "cartesian"
 
 
+GRAVITY = ("linear", "exact")
+"""``"linear"``: the paper's Hill (linearised) gravity, default; ``"exact"``: inverse-square gravity on each end body."""
+
+
+def check_gravity(gravity, length_ratio, mass_fraction, formulation="cartesian"):
+    """Validate the gravity model; return ``(length_ratio, mass_fraction)``, both None for ``"linear"``.
+
+    ``"exact"`` needs both ε = ``length_ratio`` in (0, 0.5) and ``mass_fraction`` = m_A/(m_A + m_B)
+    in (0, 1), and the Cartesian formulation; ``"linear"`` takes neither (passing one is an error,
+    not silently ignored: the result would not depend on it).
+    """
+    if not isinstance(gravity, str) or gravity not in GRAVITY:
+        raise ValueError(f"gravity must be one of {', '.join(GRAVITY)}, got {gravity!r}")
+    if gravity == "linear":
+        for name, value in (("length_ratio", length_ratio), ("mass_fraction", mass_fraction)):
+            if value is not None:
+                raise ValueError(f"{name} applies only to gravity='exact' (linear gravity does not depend on it), "
+                                 f"got {value!r}")
+        return None, None
+    for name, value in (("length_ratio", length_ratio), ("mass_fraction", mass_fraction)):
+        if value is None:
+            raise ValueError(f"{name} is required with gravity='exact'")
+    length_ratio = check_number("length_ratio", length_ratio, 0.0, 0.5, low_open=True, high_open=True)
+    mass_fraction = check_number("mass_fraction", mass_fraction, 0.0, 1.0, low_open=True, high_open=True)
+    if formulation != "cartesian":
+        raise ValueError(f"gravity='exact' needs formulation='cartesian', got {formulation!r}")
+    return length_ratio, mass_fraction
+
+
+def model_arguments(cartesian, length_ratio=None, mass_fraction=None):
+    """The kernels' ``(model, length_ratio, mass_fraction)`` for a form and a checked gravity (None: linear)."""
+    if length_ratio is None:
+        return (LINEAR if cartesian else SPHERICAL), 0.0, 0.5
+    return EXACT, float(length_ratio), float(mass_fraction)
+
+
+def fold_holds(length_ratio=None, mass_fraction=None):
+    """Whether θ₀ = −90° ≡ +90° (r → −r) is a symmetry: always for linear gravity, for exact only if m_A = m_B."""
+    return length_ratio is None or mass_fraction == 0.5
+
+
 def check_pair(lp0, tension):
     lp0 = check_positive("lp0", lp0)
     tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
@@ -65,11 +107,13 @@ class Integrated(NamedTuple):
 
 
 def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, max_steps, cartesian=True,
-                      event_checks=0):
+                      event_checks=0, length_ratio=None, mass_fraction=None):
     """Run every distinct trajectory of ``reduced`` for every parameter set.
 
     ``lp0``, ``tension``, ``drag`` are equal-length arrays (one entry per parameter
-    set).  Returns an :class:`Integrated` whose arrays have shape ``(n_sets, n_tasks)``.
+    set).  ``length_ratio``, ``mass_fraction`` (checked by :func:`check_gravity`) select exact
+    gravity; None, the default, the paper's linear gravity.  Returns an :class:`Integrated`
+    whose arrays have shape ``(n_sets, n_tasks)``.
     """
     n_sets = lp0.size
     n_tasks = reduced.task_pitch_deg.size
@@ -82,8 +126,8 @@ def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, m
     final_time = np.empty(n_sets * n_tasks)
     end_state = np.empty((n_sets * n_tasks, 6))
     deploy_many(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
-                task_pitch, task_roll, initial_length, rtol, atol, max_steps, cartesian,
-                event_checks, final_length, outcome, steps, final_time, end_state)
+                task_pitch, task_roll, initial_length, rtol, atol, max_steps,
+                *model_arguments(cartesian, length_ratio, mass_fraction), event_checks, final_length, outcome, steps, final_time, end_state)
     shape = (n_sets, n_tasks)
     return Integrated(final_length.reshape(shape), outcome.reshape(shape), steps.reshape(shape),
                       final_time.reshape(shape), end_state.reshape(shape + (6,)))
@@ -138,6 +182,10 @@ class DeploymentMap:
         θ and φ at the event, degrees (θ in (−180°, 180°], φ in [−90°, 90°]; θ is NaN on the pole).
     end_pitch_rate, end_roll_rate : ndarray
         θ′ and φ′ at the event (rad per unit t̃): the libration the deployment leaves.
+    gravity : str
+        ``"linear"`` (the paper's model) or ``"exact"``.
+    length_ratio, mass_fraction : float or None
+        ε = L_f/(R_e + h) and m_A/(m_A + m_B) of exact gravity (None for linear).
     """
 
     lp0: float
@@ -156,6 +204,9 @@ class DeploymentMap:
     end_roll_deg: np.ndarray | None = None
     end_pitch_rate: np.ndarray | None = None
     end_roll_rate: np.ndarray | None = None
+    gravity: str = "linear"
+    length_ratio: float | None = None
+    mass_fraction: float | None = None
 
     @property
     def count(self):
@@ -205,7 +256,8 @@ class DeploymentMap:
 
 def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
                    drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-                   use_symmetry=True, formulation="cartesian"):
+                   use_symmetry=True, formulation="cartesian", gravity="linear", length_ratio=None,
+                   mass_fraction=None):
     """Deployment over the grid of initial positions for one (L̃′₀, T̃₀) (Figs. 3–11).
 
     Parameters
@@ -226,10 +278,21 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         Step attempts allowed per trajectory before it is reported as failed.
     use_symmetry : bool
         Integrate only the distinct trajectories (φ₀ ≥ 0, θ₀ ≠ −90°) and fill the
-        rest by symmetry; ``False`` integrates every IP (for testing).
+        rest by symmetry; ``False`` integrates every IP (for testing).  With exact gravity
+        and unequal bodies θ₀ = −90° is integrated too (r → −r is no symmetry then).
     formulation : {"cartesian", "spherical"}
         Which of the two equivalent forms of the model to integrate (see
         :mod:`tetherlib.core.equations`); both give the same map to the tolerance.
+    gravity : {"linear", "exact"}
+        ``"linear"``: the paper's linearised (Hill) gravity, results depend on (L̃′₀, T̃₀) only.
+        ``"exact"``: each end body in inverse-square gravity, the centre of mass on its circular
+        orbit (:func:`~tetherlib.core.equations.rhs_exact`); needs the two numbers below and
+        ``formulation="cartesian"``.
+    length_ratio : float
+        ε = L_f/(R_e + h), in (0, 0.5); exact gravity only.
+    mass_fraction : float
+        m_A/(m_A + m_B), in (0, 1), of the body A at the +e end (the end the attitude vector
+        points to); exact gravity only.
 
     Returns
     -------
@@ -238,11 +301,13 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
     lp0, tension = check_pair(lp0, tension)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
     angles = attitude_grid(step_deg)
-    reduced = reduce_grid(angles, angles, use_symmetry=bool(use_symmetry))
+    reduced = reduce_grid(angles, angles, use_symmetry=bool(use_symmetry),
+                          fold=fold_holds(length_ratio, mass_fraction))
     run = integrate_reduced(
         np.array([lp0]), np.array([tension]), np.array([drag]), reduced, initial_length, rtol, atol, max_steps,
-        cartesian)
+        cartesian, 0, length_ratio, mass_fraction)
     source = reduced.source
     mirrored = reduced.task_roll_deg[source] != angles[None, :]
     folded = reduced.task_pitch_deg[source] != angles[:, None]
@@ -252,7 +317,8 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         final_length=run.final_length[0][source], outcome=run.outcome[0][source],
         steps=run.steps[0][source], rtol=rtol, atol=atol, initial_length=initial_length,
         duration=run.final_time[0][source], end_pitch_deg=end_pitch, end_roll_deg=end_roll,
-        end_pitch_rate=end_pitch_rate, end_roll_rate=end_roll_rate)
+        end_pitch_rate=end_pitch_rate, end_roll_rate=end_roll_rate, gravity=gravity, length_ratio=length_ratio,
+        mass_fraction=mass_fraction)
     if result.failed_count:
         warnings.warn(f"{result.failed_count} of {result.count} trajectories failed at "
                       f"lp0={lp0:g}, tension={tension:g}; AD and PFD are NaN", RuntimeWarning, stacklevel=2)
@@ -260,7 +326,8 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
 
 
 def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *, drag=0.0,
-                     initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS, formulation="cartesian"):
+                     initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS, formulation="cartesian",
+                     gravity="linear", length_ratio=None, mass_fraction=None):
     """Final lengths for arbitrary initial positions (not a grid), e.g. Monte Carlo samples.
 
     Parameters
@@ -269,7 +336,7 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
         L̃′₀ (> 0) and T̃₀ (≥ 0), Eq. (7).
     pitch_deg, roll_deg : array_like
         Equal-length arrays of θ₀ and φ₀ in degrees, each in [−90, 90].
-    rtol, atol, drag, initial_length, max_steps, formulation
+    rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction
         As for :func:`deployment_map`.
 
     Returns
@@ -282,6 +349,7 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     lp0, tension = check_pair(lp0, tension)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
     pitch_deg = check_array("pitch_deg", pitch_deg, -90.0, 90.0)
     roll_deg = check_array("roll_deg", roll_deg, -90.0, 90.0)
     if pitch_deg.size != roll_deg.size:
@@ -291,6 +359,6 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     outcome = np.empty(count, dtype=np.int8)
     steps = np.empty(count, dtype=np.int64)
     deploy_many(np.array([lp0]), np.array([tension]), np.array([drag]), np.zeros(count, dtype=np.int64),
-                np.deg2rad(pitch_deg), np.deg2rad(roll_deg), initial_length, rtol, atol, max_steps, cartesian,
-                0, final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
+                np.deg2rad(pitch_deg), np.deg2rad(roll_deg), initial_length, rtol, atol, max_steps,
+                *model_arguments(cartesian, length_ratio, mass_fraction), 0, final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
     return final_length, outcome

@@ -17,7 +17,8 @@ from ._validation import check_array, check_number
 from .core.constants import INITIAL_LENGTH
 from .core.grid import reduce_grid
 from .core.stepper import FAILED, FULL
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, integrate_reduced
+from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_gravity, check_options,
+                   fold_holds, integrate_reduced)
 
 TRAJECTORIES_PER_CHUNK = 60_000
 
@@ -106,7 +107,8 @@ def log_values(low, high, count):
 
 def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-          formulation="cartesian", keep_maps=False, progress=True, cache=True):
+          formulation="cartesian", keep_maps=False, progress=True, cache=True, gravity="linear",
+          length_ratio=None, mass_fraction=None):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -115,7 +117,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         L̃′₀ values (> 0), the columns of the result.
     tension_values : array_like
         T̃₀ values (≥ 0), the rows of the result.
-    step_deg, rtol, atol, drag, initial_length, max_steps, formulation
+    step_deg, rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction
         As for :func:`tetherlib.deployment_map`.
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
@@ -132,9 +134,12 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
     angles = attitude_grid(step_deg)
     settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
                     initial_length=initial_length, formulation=formulation, max_steps=max_steps)
+    if gravity != "linear":  # the linear key is unchanged, so existing caches stay valid
+        settings.update(gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction)
     key = disk_cache.cache_key("sweep", lp0=lp0_values, tension=tension_values, keep_maps=bool(keep_maps),
                                **settings)
     if cache:
@@ -142,7 +147,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         if stored is not None:
             return Sweep.from_arrays(stored)
 
-    reduced = reduce_grid(angles, angles)
+    reduced = reduce_grid(angles, angles, fold=fold_holds(length_ratio, mass_fraction))
     tension_grid, lp0_grid = np.meshgrid(tension_values, lp0_values, indexing="ij")
     lp0_flat, tension_flat = lp0_grid.ravel(), tension_grid.ravel()
     n_sets, n_tasks = lp0_flat.size, reduced.weight.size
@@ -160,7 +165,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
             lp0_part = lp0_flat[part]
             final, outcome, steps = integrate_reduced(
                 lp0_part, tension_flat[part], np.full(lp0_part.size, drag), reduced,
-                initial_length, rtol, atol, max_steps, cartesian)[:3]
+                initial_length, rtol, atol, max_steps, cartesian, 0, length_ratio, mass_fraction)[:3]
             failed_here = (outcome == FAILED) @ reduced.weight
             average[part] = np.where(failed_here > 0, np.nan, 100.0 * (np.nan_to_num(final) @ weight) / total)
             full[part] = np.where(failed_here > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total)

@@ -8,7 +8,8 @@ import numpy as np
 from ._validation import check_attitude, check_whole
 from .core.constants import INITIAL_LENGTH
 from .core.stepper import deploy
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, check_options, check_pair
+from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, check_gravity, check_options, check_pair,
+                   model_arguments)
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,8 @@ def spherical_from_cartesian(state):
 
 def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
                drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-               max_step=math.inf, formulation="cartesian", event_checks=0):
+               max_step=math.inf, formulation="cartesian", event_checks=0, gravity="linear", length_ratio=None,
+               mass_fraction=None):
     """Integrate one deployment from the IP (θ₀, φ₀) and return its time history.
 
     Parameters
@@ -75,7 +77,7 @@ def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAUL
         L̃′₀ (> 0) and T̃₀ (≥ 0), Eq. (7).
     pitch_deg, roll_deg : float
         Initial position θ₀, φ₀ in degrees, each in [−90, 90].
-    rtol, atol, drag, initial_length, max_steps, formulation
+    rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction
         As for :func:`tetherlib.deployment_map`.
     max_step : float
         Largest step in t̃ (> 0; smaller values give smoother plots).
@@ -91,6 +93,7 @@ def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAUL
     pitch_deg, roll_deg = check_attitude(pitch_deg, roll_deg)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
     if not (isinstance(max_step, (int, float)) and max_step > 0 and not math.isnan(max_step)):
         raise ValueError(f"max_step must be a number in (0, inf], got {max_step!r}")
     event_checks = check_whole("event_checks", event_checks, 0, 10_000)
@@ -99,7 +102,8 @@ def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAUL
     states = np.empty((capacity, 6))
     final_length, outcome, accepted, _, recorded, _ = deploy(
         lp0, tension, drag, math.radians(pitch_deg), math.radians(roll_deg), initial_length,
-        rtol, atol, float(max_step), max_steps, cartesian, event_checks, times, states)
+        rtol, atol, float(max_step), max_steps, *model_arguments(cartesian, length_ratio, mass_fraction),
+        event_checks, times, states)
     times, states = times[:recorded].copy(), states[:recorded].copy()
     if cartesian:
         columns = spherical_from_cartesian(states)

@@ -16,7 +16,13 @@ Two equivalent forms of the same model are provided:
   back term by term.  It has neither the coordinate singularity of Eqs. (5)–(6)
   at φ = ±90° nor their L′/L terms, which force tiny steps while L ≈ L(0):
   a deployment takes ~3× fewer steps and no trigonometric function, so the
-  maps and sweeps use it; the tests check both forms agree.
+  maps and sweeps use it; the tests check both forms agree;
+* :func:`rhs_exact` — beyond the paper: the same Cartesian relative motion with each
+  end body in inverse-square gravity (no linearisation), the centre of mass on its
+  circular orbit; two more numbers enter, ε = L_f/(R_e + h) and m_A/(m_A + m_B).
+
+The stepper selects one by an integer model code: :data:`SPHERICAL` (Eqs. 4–6),
+:data:`LINEAR` (Cartesian, linear gravity) or :data:`EXACT`.
 
 Kernels here are float-only numba functions on tuples: no arrays, no heap
 allocation, no Python objects, so that they compile unchanged as GPU device
@@ -30,6 +36,13 @@ T̃ = T̃₀ + k̃ L̃′² (``drag``; 0 gives the paper's constant tension exac
 import math
 
 from numba import njit
+
+SPHERICAL = 0
+"""Model code: the paper's Eqs. (4)–(6), :func:`rhs`."""
+LINEAR = 1
+"""Model code: the same linear (Hill) gravity in Cartesian form, :func:`rhs_cartesian`."""
+EXACT = 2
+"""Model code: inverse-square gravity on each end body, :func:`rhs_exact`."""
 
 # Below this |cos φ| the tether is along the orbit normal to within rounding:
 # cos(float(π/2)) = 6.1e-17 is the float's distance from π/2, not physics.
@@ -83,6 +96,80 @@ def rhs_cartesian(state, tension, drag):
     length_rate = (x * vx + y * vy + z * vz) / length
     pull = (tension + drag * length_rate * length_rate) / length
     return (vx, vy, vz, 2.0 * vy + 3.0 * x - pull * x, -2.0 * vx - pull * y, -z - pull * z)
+
+
+@njit(cache=True, inline="always")
+def _inverse_cube_excess(ux, uy, uz):
+    """|x̂ + u|⁻³ − 1 without cancellation for small u: −q (1 + w + w²) / ((1 + w) w³), w = √(1 + q)."""
+    q = ux * (2.0 + ux) + uy * uy + uz * uz
+    w = math.sqrt(1.0 + q)
+    return -q * (1.0 + w + w * w) / ((1.0 + w) * w * w * w)
+
+
+@njit(cache=True, inline="always")
+def rhs_exact(state, tension, drag, length_ratio, mass_fraction):
+    """Right-hand side with each end body in inverse-square gravity, state ``(x, y, z, x', y', z')``.
+
+    The centre of mass is on its circular orbit of radius R = 1/ε (ε = ``length_ratio``
+    = L_f/(R_e + h); lengths in L_f, time in 1/Ω, so μ = R³); in the rotating frame it is at
+    R x̂, body A (the +e end, mass fraction f = ``mass_fraction`` = m_A/(m_A + m_B)) at
+    R x̂ + (1 − f) r and body B at R x̂ − f r.  With g(p) = −μ p/|p|³,
+
+        r″ = −2 ẑ × r′ + (x, y, 0) + g(R x̂ + (1 − f) r) − g(R x̂ − f r) − T̃ r/|r|,
+
+    the tension per reduced mass m̄ = m_A m_B/(m_A + m_B) as in Eq. (7).  Writing
+    g(R x̂ + ρ) = −(R x̂ + ρ)(1 + d(ρ/R)), d(u) = |x̂ + u|⁻³ − 1 (computed without
+    cancellation), the gravity terms are −r − R x̂ (d_A − d_B) − (ρ_A d_A − ρ_B d_B); as ε → 0
+    they tend to (3x, 0, −z) − (x, y, 0): :func:`rhs_cartesian`, with a first-order correction
+    ε (1 − 2f) (3 x r − ½(15x² − 3|r|²) x̂) (:func:`first_order_gravity`).
+    """
+    x, y, z, vx, vy, vz = state
+    length = math.sqrt(x * x + y * y + z * z)
+    length_rate = (x * vx + y * vy + z * vz) / length
+    pull = (tension + drag * length_rate * length_rate) / length
+    a_share = 1.0 - mass_fraction  # ρ_A = (1 − f) r
+    b_share = -mass_fraction       # ρ_B = −f r
+    d_a = _inverse_cube_excess(length_ratio * a_share * x, length_ratio * a_share * y, length_ratio * a_share * z)
+    d_b = _inverse_cube_excess(length_ratio * b_share * x, length_ratio * b_share * y, length_ratio * b_share * z)
+    radial = (d_a - d_b) / length_ratio
+    spread = a_share * d_a - b_share * d_b  # ρ_A d_A − ρ_B d_B = (that) r
+    return (vx, vy, vz,
+            2.0 * vy - radial - spread * x - pull * x,
+            -2.0 * vx - spread * y - pull * y,
+            -z - spread * z - pull * z)
+
+
+def first_order_gravity(state, length_ratio, mass_fraction):
+    """The O(ε) term of :func:`rhs_exact` − :func:`rhs_cartesian` (acceleration, 3-tuple).
+
+    The next term of the expansion of the end bodies' gravity about the centre of mass: the
+    P₂ (quadrupole-type) tidal term ε (1 − 2f) (3 x r − ½ (15 x² − 3 |r|²) x̂), 1 − 2f = (m_B − m_A)/M.
+    """
+    x, y, z = state[0], state[1], state[2]
+    c = length_ratio * (1.0 - 2.0 * mass_fraction)
+    r2 = x * x + y * y + z * z
+    return (c * (3.0 * x * x - 0.5 * (15.0 * x * x - 3.0 * r2)), c * 3.0 * x * y, c * 3.0 * x * z)
+
+
+def jacobi_integral_exact(state, tension, length_ratio, mass_fraction):
+    """Jacobi integral of :func:`rhs_exact` (conserved when ``drag == 0``), less a constant.
+
+    J = ½|r′|² − ½(x² + y²) + W(r) + T̃₀|r|, W the end bodies' gravitational potential per reduced
+    mass, −R²[1/((1 − f)|x̂ + u_A|) + 1/(f|x̂ + u_B|)], here less its value at r = 0.
+    """
+    x, y, z, vx, vy, vz = state
+    f = mass_fraction
+    eps = length_ratio
+
+    def excess(share):  # 1/|x̂ + u| − 1 with u = ε share r, without cancellation
+        ux, uy, uz = eps * share * x, eps * share * y, eps * share * z
+        q = ux * (2.0 + ux) + uy * uy + uz * uz
+        w = math.sqrt(1.0 + q)
+        return -q / ((1.0 + w) * w)
+
+    potential = -(excess(1.0 - f) / (1.0 - f) + excess(-f) / f) / (eps * eps)
+    return (0.5 * (vx * vx + vy * vy + vz * vz) - 0.5 * (x * x + y * y) + potential
+            + tension * math.sqrt(x * x + y * y + z * z))
 
 
 @njit(cache=True, inline="always")

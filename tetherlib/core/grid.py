@@ -9,6 +9,9 @@ exact symmetries of Eqs. (4)–(6) mean fewer trajectories need integrating:
   period π, so θ₀ = −90° and θ₀ = +90° are the same physical state.
 
 With a 5° step this leaves 36 × 19 = 684 distinct trajectories.
+
+With exact (inverse-square) gravity on unequal end bodies the second holds no
+more (r → −r swaps the bodies), only the first: ``reduce_grid(..., fold=False)``.
 """
 
 from dataclasses import dataclass
@@ -46,8 +49,11 @@ class ReducedGrid:
     weight: np.ndarray
 
 
-def reduce_grid(pitch_deg, roll_deg, use_symmetry=True):
-    """Distinct trajectories of the grid ``pitch_deg × roll_deg`` under the two symmetries."""
+def reduce_grid(pitch_deg, roll_deg, use_symmetry=True, fold=True):
+    """Distinct trajectories of the grid ``pitch_deg × roll_deg`` under the two symmetries.
+
+    ``fold=False`` uses the φ₀ → −φ₀ mirror only (θ₀ = −90° is integrated as well).
+    """
     pitch_deg = np.asarray(pitch_deg, dtype=float)
     roll_deg = np.asarray(roll_deg, dtype=float)
     pitch_index = np.arange(pitch_deg.size)
@@ -58,7 +64,7 @@ def reduce_grid(pitch_deg, roll_deg, use_symmetry=True):
             if roll < 0 and mirror.size:
                 roll_index[j] = mirror[0]
         top = np.flatnonzero(pitch_deg == 90.0)
-        if top.size:
+        if top.size and fold:
             pitch_index[pitch_deg == -90.0] = top[0]
     pairs = pitch_index[:, None] * roll_deg.size + roll_index[None, :]
     unique, source = np.unique(pairs, return_inverse=True)

@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-from .equations import cartesian_from_spherical, rhs, rhs_cartesian
+from .equations import EXACT, SPHERICAL, cartesian_from_spherical, rhs, rhs_cartesian, rhs_exact
 
 STOPPED = 0
 """Outcome code: deployment stopped at L′ = 0 before L = 1."""
@@ -91,14 +91,17 @@ def _finite(v):
 
 
 @njit(cache=True, inline="always")
-def _f(state, tension, drag, cartesian):
-    if cartesian:
-        return rhs_cartesian(state, tension, drag)
-    return rhs(state, tension, drag)
+def _f(state, tension, drag, model, length_ratio, mass_fraction):
+    """The right-hand side of model ``model`` (:data:`~tetherlib.core.equations.SPHERICAL`, ``LINEAR``, ``EXACT``)."""
+    if model == EXACT:
+        return rhs_exact(state, tension, drag, length_ratio, mass_fraction)
+    if model == SPHERICAL:
+        return rhs(state, tension, drag)
+    return rhs_cartesian(state, tension, drag)
 
 
 @njit(cache=True)
-def initial_step(state, derivative, tension, drag, rtol, atol, cartesian):
+def initial_step(state, derivative, tension, drag, rtol, atol, model, length_ratio, mass_fraction):
     """Hairer's starting step size for a 5(4) pair (as SciPy's ``select_initial_step``)."""
     d0 = 0.0
     d1 = 0.0
@@ -109,7 +112,7 @@ def initial_step(state, derivative, tension, drag, rtol, atol, cartesian):
     d0 = math.sqrt(d0 / 6.0)
     d1 = math.sqrt(d1 / 6.0)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    probe = _f(_axpy(h0, derivative, state), tension, drag, cartesian)
+    probe = _f(_axpy(h0, derivative, state), tension, drag, model, length_ratio, mass_fraction)
     d2 = 0.0
     for i in range(6):
         scale = atol + abs(state[i]) * rtol
@@ -265,7 +268,7 @@ def _locate_sampled_event(y, q, cartesian, checks, rate_new, excess_new):
 
 @njit(cache=True)
 def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step, max_steps,
-           cartesian, event_checks, times_out, states_out):
+           model, length_ratio, mass_fraction, event_checks, times_out, states_out):
     """Integrate one deployment from rest in the orbital frame until a terminal event.
 
     Parameters
@@ -282,9 +285,13 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         Largest step size allowed (``math.inf`` for none).
     max_steps : int
         Largest number of step attempts before the run is declared failed.
-    cartesian : bool
-        Integrate :func:`~tetherlib.core.equations.rhs_cartesian` (True) or the paper's
-        Eqs. (4)–(6), :func:`~tetherlib.core.equations.rhs` (False).
+    model : int
+        :data:`~tetherlib.core.equations.SPHERICAL` (0): the paper's Eqs. (4)–(6),
+        :func:`~tetherlib.core.equations.rhs`; ``LINEAR`` (1): the same model in Cartesian form,
+        :func:`~tetherlib.core.equations.rhs_cartesian`; ``EXACT`` (2): inverse-square gravity on
+        each end body, :func:`~tetherlib.core.equations.rhs_exact` (Cartesian).
+    length_ratio, mass_fraction : float
+        ε = L_f/(R_e + h) and m_A/(m_A + m_B), used by ``EXACT`` only (ignored otherwise).
     event_checks : int
         0 (the library): every step is searched for the stop, including a dip of L′ below 0
         inside the step.  n ≥ 1: emulate a detector that checks the sign of L′ only at n
@@ -309,10 +316,11 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         whichever form was integrated (NaN if failed).
     """
     capacity = times_out.shape[0]
+    cartesian = model != SPHERICAL
     y = (initial_length, lp0, pitch, 0.0, roll, 0.0)
     if cartesian:
         y = cartesian_from_spherical(y)
-    k1 = _f(y, tension, drag, cartesian)
+    k1 = _f(y, tension, drag, model, length_ratio, mass_fraction)
     t = 0.0
     recorded = 0
     if capacity > 0:
@@ -320,21 +328,23 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         for i in range(6):
             states_out[0, i] = y[i]
         recorded = 1
-    h = min(initial_step(y, k1, tension, drag, rtol, atol, cartesian), max_step)
+    h = min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction), max_step)
     accepted = 0
     rejected_last = False
     for _ in range(max_steps):
         if h <= 10.0 * 2.220446049250313e-16 * max(abs(t), 1e-300) or not math.isfinite(h):
             break
-        k2 = _f(_axpy(h * A21, k1, y), tension, drag, cartesian)
-        k3 = _f(_axpy(h, _axpy(A32, k2, _scale(A31, k1)), y), tension, drag, cartesian)
-        k4 = _f(_axpy(h, _axpy(A43, k3, _axpy(A42, k2, _scale(A41, k1))), y), tension, drag, cartesian)
+        k2 = _f(_axpy(h * A21, k1, y), tension, drag, model, length_ratio, mass_fraction)
+        k3 = _f(_axpy(h, _axpy(A32, k2, _scale(A31, k1)), y), tension, drag, model, length_ratio,
+                mass_fraction)
+        k4 = _f(_axpy(h, _axpy(A43, k3, _axpy(A42, k2, _scale(A41, k1))), y), tension, drag, model, length_ratio,
+                mass_fraction)
         k5 = _f(_axpy(h, _axpy(A54, k4, _axpy(A53, k3, _axpy(A52, k2, _scale(A51, k1)))), y),
-                tension, drag, cartesian)
+                tension, drag, model, length_ratio, mass_fraction)
         k6 = _f(_axpy(h, _axpy(A65, k5, _axpy(A64, k4, _axpy(A63, k3, _axpy(A62, k2,
-                _scale(A61, k1))))), y), tension, drag, cartesian)
+                _scale(A61, k1))))), y), tension, drag, model, length_ratio, mass_fraction)
         y_new = _axpy(h, _axpy(B6, k6, _axpy(B5, k5, _axpy(B4, k4, _axpy(B3, k3, _scale(B1, k1))))), y)
-        k7 = _f(y_new, tension, drag, cartesian)
+        k7 = _f(y_new, tension, drag, model, length_ratio, mass_fraction)
         error = _scale(h, _axpy(E7, k7, _axpy(E6, k6, _axpy(E5, k5, _axpy(E4, k4,
                        _axpy(E3, k3, _scale(E1, k1)))))))
         error_norm = _rms_norm(error, y, y_new, rtol, atol)
