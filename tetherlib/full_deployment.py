@@ -40,8 +40,15 @@ from .core.constants import INITIAL_LENGTH
 from .core.equations import jacobi_integral_cartesian
 from .core.grid import reduce_grid
 from .core.stepper import FULL
-from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, deployment_map,
-                   model_arguments)
+from .maps import (
+    DEFAULT_ATOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    attitude_grid,
+    check_options,
+    deployment_map,
+    model_arguments,
+)
 from .trajectory import trajectory
 
 

@@ -17,8 +17,16 @@ from ._validation import check_array, check_number
 from .core.constants import INITIAL_LENGTH
 from .core.grid import reduce_grid
 from .core.stepper import FAILED, FULL
-from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_gravity, check_options,
-                   fold_holds, integrate_reduced)
+from .maps import (
+    DEFAULT_ATOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    attitude_grid,
+    check_gravity,
+    check_options,
+    fold_holds,
+    integrate_reduced,
+)
 
 TRAJECTORIES_PER_CHUNK = 60_000
 

@@ -8,8 +8,15 @@ import numpy as np
 from ._validation import check_attitude, check_whole
 from .core.constants import INITIAL_LENGTH
 from .core.stepper import deploy
-from .maps import (DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, check_gravity, check_options, check_pair,
-                   model_arguments)
+from .maps import (
+    DEFAULT_ATOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    check_gravity,
+    check_options,
+    check_pair,
+    model_arguments,
+)
 
 
 @dataclass(frozen=True)
