@@ -31,7 +31,7 @@ import numpy as np
 import tetherlib
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.grid import reduce_grid
-from tetherlib.maps import DEFAULT_MAX_STEPS
+from tetherlib.maps import DEFAULT_MAX_STEPS, model_arguments
 
 
 def _gpu_or_reason(simulator_ok):
@@ -64,7 +64,7 @@ def kernel_rate(cuda, lp0, tension, step_deg, rtol, atol, repeats):
     for _ in range(repeats):
         cuda.synchronize()
         start = time.perf_counter()
-        deploy_many_cuda(*inputs, INITIAL_LENGTH, rtol, atol, DEFAULT_MAX_STEPS, True, 0, *outputs)
+        deploy_many_cuda(*inputs, INITIAL_LENGTH, rtol, atol, DEFAULT_MAX_STEPS, *model_arguments(True), 0, *outputs)
         cuda.synchronize()
         times.append(time.perf_counter() - start)
     steps = outputs[2].copy_to_host()

@@ -38,8 +38,9 @@ TOLERANCE = 1e-9
 """Largest difference in final length per IP allowed between the engines (the issue's figure)."""
 
 # (lp0, tension, options): pairs whose 30° maps mix full and stopped deployments, one with friction
-# growing with speed, one in the paper's spherical form of the equations.
-CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 0.3, {"formulation": "spherical"})]
+# growing with speed, one in the paper's spherical form of the equations, one with exact gravity.
+CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 0.3, {"formulation": "spherical"}),
+         (1.2, 0.3, {"gravity": "exact", "length_ratio": 0.05, "mass_fraction": 0.3})]
 
 
 def _run_pytest(selection, simulator):
@@ -129,11 +130,12 @@ def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
     assert _cpu_dispatchers_reachable(kernel) == []
     built = gpu.rebuilt_functions()
     # Everything deploy calls was rebuilt, down to the equations of motion.
-    assert {"deploy", "_f", "rhs", "rhs_cartesian", "cartesian_from_spherical", "initial_step", "_locate_event",
+    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "_inverse_cube_excess",
+            "cartesian_from_spherical", "initial_step", "_locate_event",
             "_locate_sampled_event", "_crossing", "_lowest_rate", "_dense_state"} <= set(built)
     # ... and the check sees a CPU dispatcher where there is one: the source kernels themselves.
     assert "deploy.initial_step" in _cpu_dispatchers_reachable(stepper.deploy.py_func)
-    assert "_deploy_many_kernel.deploy" in _cpu_dispatchers_reachable(gpu._deploy_many_kernel)
+    assert "_deploy_many_kernel.deploy_one" in _cpu_dispatchers_reachable(gpu._deploy_many_kernel)
 
 
 def test_rebuilt_functions_share_the_kernel_code():
@@ -144,7 +146,7 @@ def test_rebuilt_functions_share_the_kernel_code():
             assert python.__code__ is dispatcher.py_func.__code__
 
 
-PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, f8, i8, b1, i8, f1, f2, f1, int8[::1], i1, f1, f2"
+PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, i8, i8, f8, f8, i8, f1, f2, f1, int8[::1], i1, f1, f2"
 
 
 @pytest.mark.skipif(SIMULATOR, reason="the simulator does not compile")
@@ -159,9 +161,9 @@ numba.cuda.dispatcher.get_current_device = lambda: types.SimpleNamespace(compute
 from tetherlib.core import cuda as gpu
 from tetherlib.core import stepper
 from tetherlib.core.grid import reduce_grid
-from tetherlib.core.stepper import deploy
-f1, f2, i1, f8, i8, b1, int8 = t.float64[::1], t.float64[:, ::1], t.int64[::1], t.float64, t.int64, t.boolean, t.int8
-kernel = gpu.rebuild(gpu._deploy_many_kernel, {{"cuda": cuda, "deploy": gpu.device_function(deploy)}})
+from tetherlib.core.batch import deploy_one
+f1, f2, i1, f8, i8, int8 = t.float64[::1], t.float64[:, ::1], t.int64[::1], t.float64, t.int64, t.int8
+kernel = gpu.rebuild(gpu._deploy_many_kernel, {{"cuda": cuda, "deploy_one": gpu.device_function(deploy_one)}})
 ptx, _ = cuda.compile_ptx(kernel, ({PTX_SIGNATURE}), cc=(9, 0))
 print("entry", ".entry" in ptx, "lines", ptx.count(chr(10)))
 """

@@ -5,8 +5,8 @@ There is one source of the equations and the stepper: the plain Python functions
 (``dispatcher.py_func``).  :func:`device_function` re-creates such a function with the same code
 object but a globals dict in which every numba dispatcher it names is replaced by that
 dispatcher's own CUDA device function (recursively, memoised), then compiles it with
-``numba.cuda.jit(device=True)``.  The kernel of :func:`deploy_many_cuda` calls the rebuilt
-:func:`~tetherlib.core.stepper.deploy` exactly as :func:`~tetherlib.core.batch.deploy_many` does.
+``numba.cuda.jit(device=True)``.  Thread ``k`` of the kernel of :func:`deploy_many_cuda` runs the
+rebuilt :func:`~tetherlib.core.batch.deploy_one`, the loop body of :func:`~tetherlib.core.batch.deploy_many`.
 
 ``numba.cuda`` (package ``numba-cuda``) is imported on first use only, so ``import tetherlib``
 never needs it.  With ``NUMBA_ENABLE_CUDASIM=1`` (set before numba.cuda is first imported) the
@@ -18,7 +18,7 @@ import types
 import numpy as np
 from numba.core.dispatcher import Dispatcher
 
-from .stepper import deploy
+from .batch import deploy_one
 
 THREADS_PER_BLOCK = 128
 """CUDA block size of :func:`deploy_many_cuda` (one thread per trajectory)."""
@@ -104,27 +104,21 @@ cuda = None
 
 
 def _deploy_many_kernel(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
-                        max_step, max_steps, cartesian, event_checks, no_times, no_states,
+                        max_steps, model, length_ratio, mass_fraction, event_checks, no_times, no_states,
                         final_length, outcome, steps, final_time, end_state):
-    """Thread ``k`` integrates trajectory ``k``: the loop body of :func:`tetherlib.core.batch.deploy_many`."""
+    """Thread ``k`` integrates trajectory ``k``: :func:`tetherlib.core.batch.deploy_one`, ``deploy_many``'s loop body."""
     k = cuda.grid(1)
     if k < task_parameter.shape[0]:
-        p = task_parameter[k]
-        result = deploy(lp0[p], tension[p], drag[p], task_pitch[k], task_roll[k], initial_length,
-                        rtol, atol, max_step, max_steps, cartesian, event_checks, no_times, no_states)
-        final_length[k] = result[0]
-        outcome[k] = result[1]
-        steps[k] = result[2]
-        final_time[k] = result[3]
-        for i in range(6):
-            end_state[k, i] = result[5][i]
+        deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
+                   max_steps, model, length_ratio, mass_fraction, event_checks, no_times, no_states,
+                   final_length, outcome, steps, final_time, end_state)
 
 
 def _kernel():
-    """The ``@cuda.jit`` kernel: :func:`_deploy_many_kernel` with ``cuda`` and the device ``deploy`` in its globals."""
+    """The ``@cuda.jit`` kernel: :func:`_deploy_many_kernel` with ``cuda`` and the device ``deploy_one`` in its globals."""
     if "deploy_many" not in _rebuilt:
         numba_cuda = _numba_cuda()
-        python = rebuild(_deploy_many_kernel, {"cuda": numba_cuda, "deploy": device_function(deploy)})
+        python = rebuild(_deploy_many_kernel, {"cuda": numba_cuda, "deploy_one": device_function(deploy_one)})
         _rebuilt["deploy_many"] = (python, numba_cuda.jit(python))
     return _rebuilt["deploy_many"][1]
 
@@ -135,8 +129,8 @@ def _on_device(cuda, array):
 
 
 def deploy_many_cuda(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                     rtol, atol, max_steps, cartesian, event_checks, final_length, outcome, steps, final_time,
-                     end_state):
+                     rtol, atol, max_steps, model, length_ratio, mass_fraction, event_checks,
+                     final_length, outcome, steps, final_time, end_state):
     """:func:`tetherlib.core.batch.deploy_many` on the GPU: same arguments, same outputs (filled in place).
 
     Any array may also be a numba device array: inputs are then not copied, and device outputs are
@@ -154,9 +148,9 @@ def deploy_many_cuda(lp0, tension, drag, task_parameter, task_pitch, task_roll, 
     no_times = cuda.device_array(0, np.float64)
     no_states = cuda.device_array((0, 6), np.float64)
     blocks = (count + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
-    kernel[blocks, THREADS_PER_BLOCK](*inputs, float(initial_length), float(rtol), float(atol), np.inf,
-                                      int(max_steps), bool(cartesian), int(event_checks), no_times, no_states,
-                                      *outputs)
+    kernel[blocks, THREADS_PER_BLOCK](*inputs, float(initial_length), float(rtol), float(atol), int(max_steps),
+                                      int(model), float(length_ratio), float(mass_fraction), int(event_checks),
+                                      no_times, no_states, *outputs)
     for host, result in zip(hosts, outputs):
         if result is not host:
             result.copy_to_host(host)
