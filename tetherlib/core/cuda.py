@@ -89,7 +89,9 @@ def device_function(dispatcher):
     replacements = {name: device_function(value) for name in global_names(function.__code__)
                     if isinstance(value := function.__globals__.get(name), Dispatcher)}
     python = rebuild(function, replacements)
-    compiled = cuda.jit(device=True, inline=dispatcher.targetoptions.get("inline", "never"))(python)
+    # No numba-IR inlining (the CPU kernels' inline="always"): NVVM inlines every call at -O3 anyway
+    # (the PTX calls only libdevice's slow paths), and the kernel compiles in 7 s instead of 51 s.
+    compiled = cuda.jit(device=True)(python)
     _rebuilt[dispatcher] = (python, compiled)
     return compiled
 
