@@ -78,6 +78,8 @@ def main(argv=None):
     parser.add_argument("--rtol", type=float, default=tetherlib.DEFAULT_RTOL)
     parser.add_argument("--atol", type=float, default=tetherlib.DEFAULT_ATOL)
     parser.add_argument("--repeats", type=int, default=3, help="kernel timings (best is quoted; default 3)")
+    parser.add_argument("--threads-per-block", type=int, default=None,
+                        help="CUDA block size (default tetherlib.core.cuda.THREADS_PER_BLOCK)")
     parser.add_argument("--check-on-simulator", action="store_true",
                         help="run even under NUMBA_ENABLE_CUDASIM=1 (to test this script; use e.g. "
                              "--size 2 --step-deg 45; timings meaningless)")
@@ -88,10 +90,14 @@ def main(argv=None):
     if cuda is None:
         print(f"no GPU to benchmark: {reason}")
         return 0
+    from tetherlib.core import cuda as engine
+
+    if args.threads_per_block:
+        engine.THREADS_PER_BLOCK = args.threads_per_block
     device = cuda.get_current_device()
     name = getattr(device, "name", "numba's CUDA simulator")
     print(f"GPU: {name.decode() if isinstance(name, bytes) else name}, "
-          f"compute capability {device.compute_capability}")
+          f"compute capability {device.compute_capability}, {engine.THREADS_PER_BLOCK} threads per block")
 
     start = time.perf_counter()
     tetherlib.deployment_map(1.8332, 2.1891, step_deg=45, engine="cuda")

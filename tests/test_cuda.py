@@ -11,6 +11,7 @@
   numba's lookup of the current GPU's compute capability is stubbed), in a fresh process.
 """
 
+import json
 import os
 import pathlib
 import subprocess
@@ -92,6 +93,16 @@ def test_sim_sweep_equals_cpu():
     np.testing.assert_array_equal(cuda.full_deployment, cpu.full_deployment)
     np.testing.assert_allclose(cuda.average_deployment, cpu.average_deployment, rtol=0, atol=1e-7)
     assert np.any((cpu.full_deployment > 0) & (cpu.full_deployment < 100))  # not a trivial grid
+
+
+@needs_simulator
+def test_sim_cli_engine_cuda_prints_the_cpu_report(capsys):
+    command = ["map", "--lp0", "1.8332", "--tension", "2.1891", "--step-deg", "30", "--json"]
+    assert cli.main(command) == 0
+    cpu = json.loads(capsys.readouterr().out)
+    assert cli.main(command + ["--engine", "cuda"]) == 0
+    cuda = json.loads(capsys.readouterr().out)
+    assert cuda == cpu and 0 < cpu["full_deployment"] < 100
 
 
 def _python_function(value):
