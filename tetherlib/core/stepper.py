@@ -388,3 +388,21 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         rejected_last = False
         h = min(h * factor, max_step)
     return math.nan, FAILED, accepted, t, recorded
+
+
+def method_constants():
+    """Every constant of :func:`deploy` by name: tableau, dense output, step controller, outcome codes.
+
+    For ports of the kernel to another language (the book's explorer integrates in the browser):
+    they take the numbers from here, so that none is typed twice.  Tuples become lists.
+    """
+    from .equations import _POLE_COS
+
+    names = ("C2", "C3", "C4", "C5", "A21", "A31", "A32", "A41", "A42", "A43", "A51", "A52", "A53", "A54",
+             "A61", "A62", "A63", "A64", "A65", "B1", "B3", "B4", "B5", "B6", "E1", "E3", "E4", "E5", "E6", "E7",
+             "P1", "P3", "P4", "P5", "P6", "P7", "SAFETY", "MIN_FACTOR", "MAX_FACTOR", "ERROR_EXPONENT",
+             "ROOT_ITERATIONS", "STOPPED", "FULL", "FAILED")
+    values = {name: globals()[name] for name in names}
+    values = {name: list(value) if isinstance(value, tuple) else value for name, value in values.items()}
+    values["POLE_COS"] = _POLE_COS
+    return values

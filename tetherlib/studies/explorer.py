@@ -1,219 +1,52 @@
-"""Explore (T̃₀, L̃′₀): a live explorer for a running kernel and a static one for the built book.
+"""Explore (L̃′₀, T̃₀): an explorer that integrates in the page, and a live one for a running kernel.
 
-Both show the six-shade deployment map over the initial positions, AD, PFD and
-where the pair sits on the 101 × 101 AD log map, drawn in the browser by one
-anywidget (:class:`MapView`) whose JavaScript reads everything it draws from
-its traitlets:
+Both show the six-shade deployment map over the initial positions (IPs), AD, PFD
+and where the pair sits on the 101 × 101 AD log map, drawn in the browser by one
+anywidget (:class:`MapView`, JavaScript in ``explorer.js``):
 
-* :func:`static_explorer` holds a precomputed set of maps on a log-spaced
-  (L̃′₀, T̃₀) grid and draws its own sliders: dragging them shows the nearest
-  precomputed point, with no kernel and no network (the state is saved in the
-  notebook and rendered by the widget manager of the static page);
-* :func:`live_explorer` puts ipywidgets sliders (log-scale T̃₀ and L̃′₀, the IP
-  step, optional dimensional inputs) in front of the same view and recomputes
-  the map on every change (a 37 × 37 map takes milliseconds, so each slider
-  message is handled before the next arrives: no queue of stale redraws).
+* :func:`static_explorer` (``mode="compute"``) integrates the model **in the page**,
+  with no kernel: ``explorer.js`` is a port of :func:`tetherlib.core.stepper.deploy`
+  (Dormand–Prince 5(4), its step control, initial step and event location, the
+  rotating-frame Cartesian form) and of the grid symmetries, fed with the method's
+  constants from :func:`tetherlib.core.stepper.method_constants` (never typed twice)
+  and the physical constants of :mod:`tetherlib.core.constants`.  Every slider move,
+  typed value or IP-step choice recomputes the whole map for the latest position;
+  clicking an IP shows its trajectory.  It works the same in a static HTML page and in
+  JupyterLab;
+* :func:`live_explorer` puts ipywidgets controls in front of the same view and lets the
+  kernel recompute with :func:`tetherlib.deployment_map` (finer grids, and whatever the
+  library adds later).  :func:`live_explorer_figure` is its picture for the static book.
 
-Maps travel as base64 uint8: 0–199 is the final length in half-percent steps,
-200 is full deployment, 255 a failed run.
+The live explorer's maps travel as base64 uint8: 0–199 is the final length in
+half-percent steps, 200 is full deployment, 255 a failed run.
 """
 
 import base64
 import math
+from pathlib import Path
 
 import anywidget
 import numpy as np
 import traitlets
 
-from .._validation import check_step_deg, check_whole
-from ..core.stepper import FAILED, FULL
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from ..plotting import deployment_shade
-from ..sweeps import log_values, sweep
+from .._validation import check_number, check_step_deg, check_tolerances
+from ..core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
+from ..core.stepper import FAILED, FULL, method_constants
+from ..maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, deployment_map
+from ..parameters import to_nondimensional
+from ..plotting import deployment_shade, plot_attitude_map, plot_log_map
 from .paper import LOG_LP0_RANGE, LOG_TENSION_RANGE, log_maps
 
 FULL_CODE = 200
 FAILED_CODE = 255
+ESM = Path(__file__).with_name("explorer.js")
+"""The widget's JavaScript (an ES module; also imported by the browser tests and the benchmark)."""
 
-_ESM = r"""
-const GRAYS = ["#000000", "#333333", "#666666", "#999999", "#cccccc", "#ffffff"];
-const LABELS = ["[0, 10)", "[10, 25)", "[25, 50)", "[50, 75)", "[75, 100)", "100"];
+STEP_CHOICES = (5.0, 2.5, 1.0)
+"""IP steps offered by the in-page explorer, degrees (any other ``step_deg`` given is added)."""
 
-function decode(b64) {
-  const raw = atob(b64 || "");
-  const out = new Uint8Array(raw.length);
-  for (let i = 0; i < raw.length; i++) out[i] = raw.charCodeAt(i);
-  return out;
-}
-function shadeOf(code) {
-  if (code === 200) return 5;
-  if (code === 255) return -1;
-  const p = code / 2;
-  return p < 10 ? 0 : p < 25 ? 1 : p < 50 ? 2 : p < 75 ? 3 : 4;
-}
-// Draw a cols x rows grid of shades (row 0 at the bottom) into the box, crisp, via an offscreen image.
-function blit(ctx, cols, rows, shadeAt, x, y, w, h) {
-  if (!cols || !rows) return;
-  const off = document.createElement("canvas"); off.width = cols; off.height = rows;
-  const octx = off.getContext("2d"), image = octx.createImageData(cols, rows);
-  for (let i = 0; i < rows; i++) for (let j = 0; j < cols; j++) {
-    const s = shadeAt(i * cols + j), p = 4 * ((rows - 1 - i) * cols + j);
-    const level = s < 0 ? [214, 39, 40] : [51 * s, 51 * s, 51 * s];
-    image.data[p] = level[0]; image.data[p + 1] = level[1]; image.data[p + 2] = level[2]; image.data[p + 3] = 255;
-  }
-  octx.putImageData(image, 0, 0);
-  ctx.imageSmoothingEnabled = false;
-  ctx.drawImage(off, x, y, w, h);
-}
-function fmt(x, digits) { return Number.isFinite(x) ? x.toFixed(digits) : "n/a"; }
-
-function drawAttitudeMap(canvas, codes, n) {
-  const ctx = canvas.getContext("2d");
-  const W = canvas.width, H = canvas.height, left = 44, bottom = 34, top = 8, right = 8;
-  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
-  blit(ctx, n, n, k => { const s = shadeOf(codes[k]); return s < 0 ? -1 : s; }, left, top, W - left - right, H - top - bottom);
-  ctx.strokeStyle = "#444"; ctx.strokeRect(left, top, W - left - right, H - top - bottom);
-  ctx.fillStyle = "#000"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
-  for (const deg of [-90, -45, 0, 45, 90]) {
-    const f = (deg + 90) / 180;
-    ctx.fillText(String(deg), left + f * (W - left - right), H - bottom + 14);
-    ctx.textAlign = "right";
-    ctx.fillText(String(deg), left - 4, H - bottom - f * (H - top - bottom) + 4);
-    ctx.textAlign = "center";
-  }
-  ctx.fillText("initial roll \u03c6\u2080 (deg)", left + (W - left - right) / 2, H - 4);
-  ctx.save(); ctx.translate(11, top + (H - top - bottom) / 2); ctx.rotate(-Math.PI / 2);
-  ctx.fillText("initial pitch \u03b8\u2080 (deg)", 0, 0); ctx.restore();
-}
-
-function drawLogMap(canvas, shades, nl, nt, range, point, nearest) {
-  const ctx = canvas.getContext("2d");
-  const W = canvas.width, H = canvas.height, left = 44, bottom = 34, top = 8, right = 8;
-  const pw = W - left - right, ph = H - top - bottom;
-  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
-  blit(ctx, nl, nt, k => shades[k], left, top, pw, ph);
-  const lx = Math.log10(range[0]), ux = Math.log10(range[1]), ly = Math.log10(range[2]), uy = Math.log10(range[3]);
-  const X = v => left + (Math.log10(v) - lx) / (ux - lx) * pw;
-  const Y = v => H - bottom - (Math.log10(v) - ly) / (uy - ly) * ph;
-  ctx.strokeStyle = "#444"; ctx.strokeRect(left, top, pw, ph);
-  ctx.fillStyle = "#000"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
-  for (const v of [0.2, 1, 10, 22]) ctx.fillText(String(v), X(v), H - bottom + 14);
-  ctx.textAlign = "right";
-  for (const v of [0.1, 1, 10, 100, 220]) ctx.fillText(String(v), left - 4, Y(v) + 4);
-  ctx.textAlign = "center";
-  ctx.fillText("L\u2032\u2080", left + pw / 2, H - 4);
-  ctx.save(); ctx.translate(11, top + ph / 2); ctx.rotate(-Math.PI / 2); ctx.fillText("T\u2080", 0, 0); ctx.restore();
-  const mark = (p, color, r) => {
-    ctx.strokeStyle = color; ctx.lineWidth = 2; ctx.beginPath();
-    ctx.arc(X(p[0]), Y(p[1]), r, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1;
-  };
-  if (nearest) mark(nearest, "#1f77b4", 7);
-  mark(point, "#d62728", 4);
-}
-
-function render({ model, el }) {
-  const root = document.createElement("div");
-  root.className = "tetherlib-explorer";
-  root.style.cssText = "font-family: sans-serif; font-size: 14px; max-width: 820px;";
-  const controls = document.createElement("div");
-  const makeSlider = (name, label) => {
-    const row = document.createElement("label");
-    row.style.cssText = "display: flex; align-items: center; gap: 8px; margin: 4px 0;";
-    const text = document.createElement("span"); text.style.minWidth = "150px";
-    const input = document.createElement("input");
-    input.type = "range"; input.step = "0.001"; input.className = "tl-slider-" + name; input.style.flex = "1";
-    row.append(text, input); controls.append(row);
-    return { input, text, label };
-  };
-  const lp0Slider = makeSlider("lp0", "L\u2032\u2080");
-  const tensionSlider = makeSlider("tension", "T\u2080");
-  const readout = document.createElement("div");
-  readout.style.cssText = "margin: 6px 0; font-family: monospace;";
-  const ad = document.createElement("span"); ad.className = "tl-ad";
-  const pfd = document.createElement("span"); pfd.className = "tl-pfd";
-  const point = document.createElement("div"); point.className = "tl-point";
-  readout.append(ad, document.createTextNode("   "), pfd, point);
-  const figures = document.createElement("div");
-  figures.style.cssText = "display: flex; flex-wrap: wrap; gap: 12px;";
-  const attitude = document.createElement("canvas"); attitude.width = 330; attitude.height = 310;
-  attitude.className = "tl-attitude-map";
-  const logmap = document.createElement("canvas"); logmap.width = 330; logmap.height = 310;
-  logmap.className = "tl-log-map";
-  figures.append(attitude, logmap);
-  const legend = document.createElement("div");
-  legend.style.cssText = "display: flex; gap: 10px; font-size: 12px; margin-top: 4px;";
-  GRAYS.forEach((g, i) => {
-    const item = document.createElement("span");
-    item.innerHTML = `<span style="display:inline-block;width:12px;height:12px;background:${g};border:1px solid #888;vertical-align:middle"></span> ${LABELS[i]} %`;
-    legend.append(item);
-  });
-  const note = document.createElement("div");
-  note.style.cssText = "font-size: 12px; color: #555; margin-top: 4px;";
-  note.textContent = "Left: deployment over initial attitudes (6 shades, white = full). Right: AD over (L\u2032\u2080, T\u2080); red: the shown pair.";
-  root.append(controls, readout, figures, legend, note);
-  el.append(root);
-
-  let cache = {};
-  function data() {
-    if (cache.maps === undefined) {
-      cache.maps = decode(model.get("maps_b64"));
-      cache.log = decode(model.get("log_shades_b64"));
-    }
-    return cache;
-  }
-  model.on("change:maps_b64", () => { cache = {}; draw(); });
-  model.on("change:log_shades_b64", () => { cache = {}; draw(); });
-
-  function nearestIndex(values, v) {
-    let best = 0, dist = Infinity;
-    values.forEach((x, k) => { const d = Math.abs(Math.log(x) - Math.log(v)); if (d < dist) { dist = d; best = k; } });
-    return best;
-  }
-  function draw() {
-    const live = model.get("mode") === "live";
-    controls.style.display = live ? "none" : "block";
-    const n = model.get("n_angles");
-    const lv = model.get("lp0_values"), tv = model.get("tension_values");
-    const lp0 = model.get("lp0"), tension = model.get("tension");
-    let codes, adv, pfdv, shown;
-    if (live) {
-      codes = decode(model.get("current_b64"));
-      adv = model.get("current_ad"); pfdv = model.get("current_pfd"); shown = [lp0, tension];
-      point.textContent = `computed for L\u2032\u2080 = ${fmt(lp0, 4)}, T\u2080 = ${fmt(tension, 4)} (${n} \u00d7 ${n} attitudes)`;
-    } else {
-      const j = nearestIndex(lv, lp0), i = nearestIndex(tv, tension), k = i * lv.length + j;
-      const size = n * n;
-      codes = data().maps.subarray(k * size, (k + 1) * size);
-      adv = model.get("ad")[k]; pfdv = model.get("pfd")[k]; shown = [lv[j], tv[i]];
-      point.textContent = `nearest precomputed point: L\u2032\u2080 = ${fmt(lv[j], 4)}, T\u2080 = ${fmt(tv[i], 4)} ` +
-        `(of ${lv.length} \u00d7 ${tv.length}; slider at ${fmt(lp0, 4)}, ${fmt(tension, 4)})`;
-    }
-    ad.textContent = `AD = ${fmt(adv, 2)} %`;
-    pfd.textContent = `PFD = ${fmt(pfdv, 2)} %`;
-    drawAttitudeMap(attitude, codes, n);
-    const range = model.get("log_range");
-    drawLogMap(logmap, data().log, model.get("log_lp0_count"), model.get("log_tension_count"), range,
-               [lp0, tension], live ? null : shown);
-    for (const [s, v, lo, hi] of [[lp0Slider, lp0, range[0], range[1]], [tensionSlider, tension, range[2], range[3]]]) {
-      s.input.min = String(Math.log10(lo)); s.input.max = String(Math.log10(hi));
-      if (document.activeElement !== s.input) s.input.value = String(Math.log10(v));
-      s.text.textContent = `${s.label} = ${fmt(v, 4)}`;
-    }
-  }
-  for (const [s, name] of [[lp0Slider, "lp0"], [tensionSlider, "tension"]]) {
-    s.input.addEventListener("input", () => {
-      model.set(name, Math.pow(10, parseFloat(s.input.value)));
-      model.save_changes();   // without a kernel (static page) this only updates the local model
-      draw();
-    });
-  }
-  for (const name of ["mode", "lp0", "tension", "current_b64", "current_ad", "current_pfd", "n_angles"]) {
-    model.on("change:" + name, draw);
-  }
-  draw();
-}
-export default { render };
-"""
+MISSION = {"altitude_km": 1200.0, "length_km": 2.85, "tension_mN": 100.0, "mass_kg": 17.5, "speed_mps": 5.0}
+"""The dimensional panel's starting mission: Table 1, row 3 of the paper."""
 
 
 def encode_final_length(final_length, outcome):
@@ -227,18 +60,23 @@ def encode_final_length(final_length, outcome):
 class MapView(anywidget.AnyWidget):
     """Browser-drawn deployment map, AD/PFD readout and AD log map (see the module docstring)."""
 
-    _esm = traitlets.Unicode(_ESM).tag(sync=True)
-    mode = traitlets.Unicode("static").tag(sync=True)
-    n_angles = traitlets.Int(37).tag(sync=True)
+    _esm = traitlets.Unicode(ESM.read_text(encoding="utf-8")).tag(sync=True)
+    mode = traitlets.Unicode("compute").tag(sync=True)   # "compute": in the page; "live": the kernel's map
     lp0 = traitlets.Float(1.0).tag(sync=True)
     tension = traitlets.Float(1.0).tag(sync=True)
-    # static mode: maps of the precomputed grid, row-major over (tension, lp0)
-    lp0_values = traitlets.List(traitlets.Float()).tag(sync=True)
-    tension_values = traitlets.List(traitlets.Float()).tag(sync=True)
-    maps_b64 = traitlets.Unicode("").tag(sync=True)
-    ad = traitlets.List(traitlets.Float()).tag(sync=True)
-    pfd = traitlets.List(traitlets.Float()).tag(sync=True)
-    # live mode: the map of the current pair
+    # compute mode: what the page integrates with
+    step_deg = traitlets.Float(5.0).tag(sync=True)
+    step_choices = traitlets.List(traitlets.Float(), list(STEP_CHOICES)).tag(sync=True)
+    rtol = traitlets.Float(DEFAULT_RTOL).tag(sync=True)
+    atol = traitlets.Float(DEFAULT_ATOL).tag(sync=True)
+    initial_length = traitlets.Float(INITIAL_LENGTH).tag(sync=True)
+    max_steps = traitlets.Int(DEFAULT_MAX_STEPS).tag(sync=True)
+    drag = traitlets.Float(0.0).tag(sync=True)
+    method = traitlets.Dict(method_constants()).tag(sync=True)
+    physics = traitlets.Dict({"mu": EARTH_MU_M3PS2, "earthRadius": EARTH_RADIUS_M}).tag(sync=True)
+    dimensional = traitlets.Dict(MISSION).tag(sync=True)
+    # live mode: the map of the current pair, computed by the kernel
+    n_angles = traitlets.Int(37).tag(sync=True)
     current_b64 = traitlets.Unicode("").tag(sync=True)
     current_ad = traitlets.Float(math.nan, allow_none=True).tag(sync=True)
     current_pfd = traitlets.Float(math.nan, allow_none=True).tag(sync=True)
@@ -255,34 +93,71 @@ def _log_background(view, log_points, rtol, atol, progress):
     view.log_shades_b64 = base64.b64encode(shades.tobytes()).decode("ascii")
     view.log_lp0_count = int(grid.lp0.size)
     view.log_tension_count = int(grid.tension.size)
+    return grid
 
 
-def explorer_points(points):
-    """The precomputed (L̃′₀ values, T̃₀ values) of the static explorer: ``points`` log-spaced each."""
-    points = check_whole("points", points, 2, 40)
-    return log_values(*LOG_LP0_RANGE, points), log_values(*LOG_TENSION_RANGE, points)
+def mission_pair():
+    """(L̃′₀, T̃₀) of :data:`MISSION` by Eq. (7): where both explorers start."""
+    m = MISSION
+    return to_nondimensional(m["altitude_km"] * 1e3, m["length_km"] * 1e3, m["tension_mN"] * 1e-3, m["mass_kg"],
+                             m["speed_mps"])
 
 
-def static_explorer(points=16, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, log_points=101, progress=True):
-    """A :class:`MapView` over ``points × points`` precomputed pairs, with its own sliders (no kernel needed).
+def _check_pair_in_range(lp0, tension):
+    lp0 = check_number("lp0", lp0, *LOG_LP0_RANGE)
+    tension = check_number("tension", tension, *LOG_TENSION_RANGE)
+    return lp0, tension
 
-    The payload is ``points² × n_IP`` bytes of maps (16² × 37² = 350 kB, 467 kB as base64)
-    plus ``log_points²`` bytes of background.
+
+def static_explorer(step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, log_points=101, lp0=None, tension=None,
+                    progress=True):
+    """A :class:`MapView` that integrates every map in the page (no kernel, no precomputed maps).
+
+    Parameters
+    ----------
+    step_deg : float
+        Starting IP grid step, degrees (a divisor of 90); the page offers it and :data:`STEP_CHOICES`.
+    rtol, atol : float
+        Tolerances of the page's integrator (as for :func:`tetherlib.deployment_map`).
+    log_points : int
+        Points per axis of the background AD log map (computed here, by the library, cached).
+    lp0, tension : float, optional
+        Starting pair (L̃′₀ in [0.2, 22], T̃₀ in [0.1, 220]); default: :func:`mission_pair`.
+    progress : bool
+        Progress bar while the background map is computed.
     """
-    lp0_values, tension_values = explorer_points(points)
-    grid = sweep(lp0_values, tension_values, step_deg, rtol, atol, keep_maps=True, progress=progress)
-    from ..core.stepper import STOPPED
-
-    outcome = np.where(np.isnan(grid.final_length), FAILED,
-                       np.where(grid.final_length >= 1.0, FULL, STOPPED))
-    view = MapView(mode="static", n_angles=int(grid.pitch_deg.size),
-                   lp0_values=[float(v) for v in lp0_values], tension_values=[float(v) for v in tension_values],
-                   maps_b64=encode_final_length(grid.final_length, outcome),
-                   ad=[float(v) for v in grid.average_deployment.ravel()],
-                   pfd=[float(v) for v in grid.full_deployment.ravel()],
-                   lp0=float(lp0_values[points // 2]), tension=float(tension_values[points // 2]))
+    step_deg = check_step_deg(step_deg)
+    rtol, atol = check_tolerances(rtol, atol)
+    default_lp0, default_tension = mission_pair()
+    lp0, tension = _check_pair_in_range(default_lp0 if lp0 is None else lp0,
+                                        default_tension if tension is None else tension)
+    view = MapView(mode="compute", lp0=lp0, tension=tension, step_deg=step_deg, rtol=rtol, atol=atol,
+                   step_choices=sorted({step_deg, *STEP_CHOICES}, reverse=True))
     _log_background(view, log_points, rtol, atol, progress)
     return view
+
+
+def live_explorer_figure(lp0=None, tension=None, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL,
+                         log_points=101, progress=True):
+    """The picture of what :func:`live_explorer` shows: the IP map of one pair and that pair on the AD log map.
+
+    For the static book, where the live explorer's controls could not recompute.  Returns a figure.
+    """
+    import matplotlib.pyplot as plt
+
+    default_lp0, default_tension = mission_pair()
+    lp0, tension = _check_pair_in_range(default_lp0 if lp0 is None else lp0,
+                                        default_tension if tension is None else tension)
+    result = deployment_map(lp0, tension, step_deg, rtol, atol)
+    grid = log_maps(points=log_points, rtol=rtol, atol=atol, progress=progress)
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    plot_attitude_map(left, result)
+    left.set_title(f"$(\\tilde L'_0, \\tilde T_0)$ = ({lp0:.4g}, {tension:.4g}): "
+                   f"AD = {result.average_deployment:.2f} %, PFD = {result.full_deployment:.2f} %", fontsize=9)
+    plot_log_map(right, grid, marks=[(lp0, tension, "")])
+    right.set_title("AD over the paper's ranges; red: the pair", fontsize=9)
+    figure.tight_layout()
+    return figure
 
 
 class LiveExplorer:
@@ -311,11 +186,11 @@ class LiveExplorer:
         rows = [widgets.HBox([self.lp0, self.tension, self.step])]
         if dimensional:
             self.inputs = {
-                "altitude_km": widgets.BoundedFloatText(1200.0, min=0, max=100000, description="h (km)"),
-                "length_km": widgets.BoundedFloatText(2.85, min=0.001, max=1000, description="L_f (km)"),
-                "tension_mN": widgets.BoundedFloatText(100.0, min=0, max=1e6, description="T₀ (mN)"),
-                "mass_kg": widgets.BoundedFloatText(17.5, min=0.001, max=1e6, description="m̄ (kg)"),
-                "speed_mps": widgets.BoundedFloatText(5.0, min=0.001, max=1e4, description="L̇₀ (m/s)"),
+                "altitude_km": widgets.BoundedFloatText(MISSION["altitude_km"], min=0, max=100000, description="h (km)"),
+                "length_km": widgets.BoundedFloatText(MISSION["length_km"], min=0.001, max=1000, description="L_f (km)"),
+                "tension_mN": widgets.BoundedFloatText(MISSION["tension_mN"], min=0, max=1e6, description="T₀ (mN)"),
+                "mass_kg": widgets.BoundedFloatText(MISSION["mass_kg"], min=0.001, max=1e6, description="m̄ (kg)"),
+                "speed_mps": widgets.BoundedFloatText(MISSION["speed_mps"], min=0.001, max=1e4, description="L̇₀ (m/s)"),
             }
             apply = widgets.Button(description="set L′₀, T₀ from these")
             apply.on_click(self._from_dimensional)
@@ -326,8 +201,6 @@ class LiveExplorer:
         self._update()
 
     def _from_dimensional(self, _button=None):
-        from ..parameters import to_nondimensional
-
         values = {name: control.value for name, control in self.inputs.items()}
         try:
             lp0, tension = to_nondimensional(values["altitude_km"] * 1e3, values["length_km"] * 1e3,

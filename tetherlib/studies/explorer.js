@@ -1,0 +1,700 @@
+// The explorer's widget (anywidget ESM): draws a deployment map, AD/PFD and the AD log map, and in
+// "compute" mode integrates the model itself, in the page, with no kernel.
+//
+// The integrator is a port, operation by operation, of tetherlib/core/stepper.py `deploy` with
+// cartesian=True and event_checks=0 (Dormand–Prince 5(4), SciPy's step control, Hairer's initial
+// step, terminal events L' = 0 — also a dip below 0 that recovers inside one step — and L = 1
+// located on the dense output), of tetherlib/core/equations.py `rhs_cartesian` and
+// `cartesian_from_spherical`, and of the symmetries of tetherlib/core/grid.py `reduce_grid`.
+// Every constant of the method comes from Python (`method_constants()`, the `method` traitlet);
+// the literals left here are the ones written inline in the Python functions ported.
+
+// ---------------------------------------------------------------- the kernel
+
+const pyMin = (a, b) => (b < a ? b : a);   // Python's min/max of two floats (first one kept on ties/NaN)
+const pyMax = (a, b) => (b > a ? b : a);
+
+export function makeKernel(M) {
+  const { A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65,
+          B1, B3, B4, B5, B6, E1, E3, E4, E5, E6, E7, SAFETY, MIN_FACTOR, MAX_FACTOR, ERROR_EXPONENT,
+          ROOT_ITERATIONS, STOPPED, FULL, FAILED, POLE_COS } = M;
+  const [P10, P11, P12, P13] = M.P1, [P30, P31, P32, P33] = M.P3, [P40, P41, P42, P43] = M.P4;
+  const [P50, P51, P52, P53] = M.P5, [P60, P61, P62, P63] = M.P6, [P70, P71, P72, P73] = M.P7;
+  const k1 = new Float64Array(6), k7 = new Float64Array(6), y = new Float64Array(6), yNew = new Float64Array(6);
+  const k2 = new Float64Array(6), k3 = new Float64Array(6), k4 = new Float64Array(6), k5 = new Float64Array(6);
+  const k6 = new Float64Array(6), work = new Float64Array(6), dense = new Float64Array(6);
+  const q = new Float64Array(24);   // q[4 i + j]: coefficient j of component i of the continuous extension
+
+  // equations.rhs_cartesian
+  function rhs(s, tension, drag, out) {
+    const x = s[0], yy = s[1], z = s[2], vx = s[3], vy = s[4], vz = s[5];
+    const length = Math.sqrt(x * x + yy * yy + z * z);
+    const lengthRate = (x * vx + yy * vy + z * vz) / length;
+    const pull = (tension + drag * lengthRate * lengthRate) / length;
+    out[0] = vx; out[1] = vy; out[2] = vz;
+    out[3] = 2.0 * vy + 3.0 * x - pull * x;
+    out[4] = -2.0 * vx - pull * yy;
+    out[5] = -z - pull * z;
+  }
+
+  // equations.cartesian_from_spherical of (L, L', θ, θ', φ, φ')
+  function cartesianFromSpherical(length, lengthRate, pitch, pitchRate, roll, rollRate, out) {
+    const cp = Math.cos(pitch), sp = Math.sin(pitch), sr = Math.sin(roll);
+    let cr = Math.cos(roll);
+    if (Math.abs(cr) < POLE_COS) cr = 0.0;
+    const ex = cp * cr, ey = sp * cr, ez = sr;
+    const dex = -sp * cr * pitchRate - cp * sr * rollRate;
+    const dey = cp * cr * pitchRate - sp * sr * rollRate;
+    const dez = cr * rollRate;
+    out[0] = length * ex; out[1] = length * ey; out[2] = length * ez;
+    out[3] = lengthRate * ex + length * dex; out[4] = lengthRate * ey + length * dey;
+    out[5] = lengthRate * ez + length * dez;
+  }
+
+  // stepper.initial_step
+  function initialStep(s, d, tension, drag, rtol, atol) {
+    let d0 = 0.0, d1 = 0.0;
+    for (let i = 0; i < 6; i++) {
+      const scale = atol + Math.abs(s[i]) * rtol;
+      const a = s[i] / scale, b = d[i] / scale;
+      d0 += a * a;
+      d1 += b * b;
+    }
+    d0 = Math.sqrt(d0 / 6.0);
+    d1 = Math.sqrt(d1 / 6.0);
+    const h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    for (let i = 0; i < 6; i++) work[i] = s[i] + h0 * d[i];
+    rhs(work, tension, drag, dense);
+    let d2 = 0.0;
+    for (let i = 0; i < 6; i++) {
+      const scale = atol + Math.abs(s[i]) * rtol;
+      const c = (dense[i] - d[i]) / scale;
+      d2 += c * c;
+    }
+    d2 = Math.sqrt(d2 / 6.0) / h0;
+    const h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? pyMax(1e-6, h0 * 1e-3) : Math.pow(0.01 / pyMax(d1, d2), 1.0 / 5.0);
+    return pyMin(100.0 * h0, h1);
+  }
+
+  // stepper._dense_component for every component, into q
+  function denseCoefficients(h) {
+    for (let i = 0; i < 6; i++) {
+      const a = k1[i], c = k3[i], d = k4[i], e = k5[i], f = k6[i], g = k7[i];
+      q[4 * i] = h * (P10 * a + P30 * c + P40 * d + P50 * e + P60 * f + P70 * g);
+      q[4 * i + 1] = h * (P11 * a + P31 * c + P41 * d + P51 * e + P61 * f + P71 * g);
+      q[4 * i + 2] = h * (P12 * a + P32 * c + P42 * d + P52 * e + P62 * f + P72 * g);
+      q[4 * i + 3] = h * (P13 * a + P33 * c + P43 * d + P53 * e + P63 * f + P73 * g);
+    }
+  }
+  // stepper._dense_state: the continuous extension at t + σh, into `dense`
+  function denseState(sigma) {
+    for (let i = 0; i < 6; i++) {
+      dense[i] = y[i] + sigma * (q[4 * i] + sigma * (q[4 * i + 1] + sigma * (q[4 * i + 2] + sigma * q[4 * i + 3])));
+    }
+    return dense;
+  }
+  const lengthOf = s => Math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+  // stepper._event_value: which = 0, a quantity with the sign of L'; which = 1, L − 1
+  const eventValue = (s, which) => (which === 1 ? lengthOf(s) - 1.0 : s[0] * s[3] + s[1] * s[4] + s[2] * s[5]);
+  // stepper._rate_slope
+  const rateSlope = (s, d) => s[3] * s[3] + s[4] * s[4] + s[5] * s[5] + s[0] * d[3] + s[1] * d[4] + s[2] * d[5];
+
+  // stepper._lowest_rate (golden-section search); returns σ and sets lowestValue
+  let lowestValue = 0.0;
+  function lowestRate() {
+    const ratio = 0.6180339887498949;
+    let a = 0.0, b = 1.0;
+    let c = b - ratio * (b - a), d = a + ratio * (b - a);
+    let fc = eventValue(denseState(c), 0);
+    let fd = eventValue(denseState(d), 0);
+    for (let n = 0; n < 40; n++) {
+      if (fc < fd) {
+        b = d; d = c; fd = fc;
+        c = b - ratio * (b - a);
+        fc = eventValue(denseState(c), 0);
+      } else {
+        a = c; c = d; fc = fd;
+        d = a + ratio * (b - a);
+        fd = eventValue(denseState(d), 0);
+      }
+    }
+    if (fc < fd) { lowestValue = fc; return c; }
+    lowestValue = fd;
+    return d;
+  }
+
+  // stepper._crossing (Illinois iteration)
+  function crossing(which, a, b, gLeft, gRight) {
+    let fa = gLeft, fb = gRight, side = 0;
+    for (let n = 0; n < ROOT_ITERATIONS; n++) {
+      if (fb === 0.0 || b - a <= 4e-16) break;
+      let c = (a * fb - b * fa) / (fb - fa);
+      if (!(a < c && c < b)) c = 0.5 * (a + b);
+      const fc = eventValue(denseState(c), which);
+      if (fc === 0.0) return c;
+      if ((fc > 0.0) === (fb > 0.0)) {
+        b = c; fb = fc;
+        if (side === -1) fa *= 0.5;
+        side = -1;
+      } else {
+        a = c; fa = fc;
+        if (side === 1) fb *= 0.5;
+        side = 1;
+      }
+    }
+    return b;
+  }
+
+  // stepper._locate_event; returns σ (2 if no event) and sets eventOutcome
+  let eventOutcome = STOPPED;
+  function locateEvent(dip, rateNew, excessNew) {
+    let bracket = 1.0, rateLow = rateNew, sigma, excess;
+    if (dip) { bracket = lowestRate(); rateLow = lowestValue; }
+    if (rateLow <= 0.0) {
+      sigma = crossing(0, 0.0, bracket, eventValue(y, 0), rateLow);
+      excess = eventValue(denseState(sigma), 1);
+      if (excess < 0.0) { eventOutcome = STOPPED; return sigma; }
+    } else if (excessNew >= 0.0) {
+      sigma = 1.0; excess = excessNew;
+    } else {
+      eventOutcome = STOPPED;
+      return 2.0;
+    }
+    eventOutcome = FULL;
+    return crossing(1, 0.0, sigma, eventValue(y, 1), excess);
+  }
+
+  const finite6 = v => Number.isFinite(v[0]) && Number.isFinite(v[1]) && Number.isFinite(v[2]) &&
+    Number.isFinite(v[3]) && Number.isFinite(v[4]) && Number.isFinite(v[5]);
+  function scaledSquare(v, a, b, rtol, atol) {
+    const scale = atol + rtol * pyMax(Math.abs(a), Math.abs(b));
+    return (v / scale) * (v / scale);
+  }
+
+  const result = { finalLength: NaN, outcome: FAILED, accepted: 0, finalTime: 0.0 };
+
+  // stepper.deploy(cartesian=True, event_checks=0, max_step=inf).  `record` (or null) receives
+  // record(t, state) at the start, at every accepted step and at the event, and
+  // record(t, state, true) for `samples` points of the continuous extension inside each step.
+  function deploy(lp0, tension, drag, pitch, roll, initialLength, rtol, atol, maxSteps, record, samples) {
+    cartesianFromSpherical(initialLength, lp0, pitch, 0.0, roll, 0.0, y);
+    rhs(y, tension, drag, k1);
+    let t = 0.0;
+    if (record) record(t, y, false);
+    let h = initialStep(y, k1, tension, drag, rtol, atol);
+    let accepted = 0, rejectedLast = false;
+    for (let attempt = 0; attempt < maxSteps; attempt++) {
+      if (h <= 10.0 * 2.220446049250313e-16 * pyMax(Math.abs(t), 1e-300) || !Number.isFinite(h)) break;
+      for (let i = 0; i < 6; i++) work[i] = y[i] + h * A21 * k1[i];
+      rhs(work, tension, drag, k2);
+      for (let i = 0; i < 6; i++) work[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+      rhs(work, tension, drag, k3);
+      for (let i = 0; i < 6; i++) work[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+      rhs(work, tension, drag, k4);
+      for (let i = 0; i < 6; i++) work[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+      rhs(work, tension, drag, k5);
+      for (let i = 0; i < 6; i++) {
+        work[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+      }
+      rhs(work, tension, drag, k6);
+      for (let i = 0; i < 6; i++) {
+        yNew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+      }
+      rhs(yNew, tension, drag, k7);
+      let total = 0.0;
+      for (let i = 0; i < 6; i++) {
+        const error = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        total = i === 0 ? scaledSquare(error, y[i], yNew[i], rtol, atol)
+          : total + scaledSquare(error, y[i], yNew[i], rtol, atol);
+      }
+      const errorNorm = Math.sqrt(total / 6.0);
+      if (!(Number.isFinite(errorNorm) && finite6(yNew) && finite6(k7))) {
+        h *= MIN_FACTOR;
+        rejectedLast = true;
+        continue;
+      }
+      if (errorNorm >= 1.0) {
+        h *= pyMax(MIN_FACTOR, SAFETY * Math.pow(errorNorm, ERROR_EXPONENT));
+        rejectedLast = true;
+        continue;
+      }
+      accepted += 1;
+      const rateNew = eventValue(yNew, 0), excessNew = eventValue(yNew, 1);
+      const dip = rateNew > 0.0 && excessNew < 0.0 && rateSlope(y, k1) < 0.0 && rateSlope(yNew, k7) > 0.0;
+      let sigmaEvent = 2.0, outcome = STOPPED, coefficients = false;
+      if (rateNew <= 0.0 || excessNew >= 0.0 || dip) {
+        denseCoefficients(h);
+        coefficients = true;
+        sigmaEvent = locateEvent(dip, rateNew, excessNew);
+        outcome = eventOutcome;
+      }
+      if (record && samples > 0) {
+        if (!coefficients) denseCoefficients(h);
+        const last = pyMin(sigmaEvent, 1.0);
+        for (let j = 1; j <= samples; j++) {
+          const sigma = last * j / (samples + 1);
+          record(t + sigma * h, denseState(sigma), true);
+        }
+      }
+      if (sigmaEvent <= 1.0) {
+        const finalTime = t + sigmaEvent * h;
+        const stateEvent = denseState(sigmaEvent);
+        result.finalLength = outcome === FULL ? 1.0 : lengthOf(stateEvent);
+        result.outcome = outcome; result.accepted = accepted; result.finalTime = finalTime;
+        if (record) record(finalTime, stateEvent, false);
+        return result;
+      }
+      t += h;
+      y.set(yNew);
+      k1.set(k7);
+      if (record) record(t, y, false);
+      let factor;
+      if (errorNorm === 0.0) factor = MAX_FACTOR;
+      else factor = pyMin(MAX_FACTOR, SAFETY * Math.pow(errorNorm, ERROR_EXPONENT));
+      if (rejectedLast) factor = pyMin(1.0, factor);
+      rejectedLast = false;
+      h = h * factor;
+    }
+    result.finalLength = NaN; result.outcome = FAILED; result.accepted = accepted; result.finalTime = t;
+    return result;
+  }
+
+  return { deploy, STOPPED, FULL, FAILED };
+}
+
+// grid.attitude_angles: np.linspace(-90, 90, 2 count + 1), count = round(90 / step)
+export function attitudeAngles(stepDeg) {
+  const count = Math.round(90.0 / stepDeg), n = 2 * count + 1, step = 180.0 / (n - 1);
+  const angles = new Float64Array(n);
+  for (let i = 0; i < n; i++) angles[i] = i * step + -90.0;
+  angles[n - 1] = 90.0;
+  return angles;
+}
+
+// maps.deployment_map with the symmetries of grid.reduce_grid: only φ₀ ≥ 0 and θ₀ ≠ −90° are integrated,
+// column −φ₀ copies column φ₀ and row −90° copies row +90°.  Rows θ₀, columns φ₀, row-major.
+export function deploymentMap(kernel, lp0, tension, stepDeg, settings) {
+  const { rtol, atol, initialLength, maxSteps, drag } = settings;
+  const angles = attitudeAngles(stepDeg), n = angles.length;
+  const finalLength = new Float64Array(n * n), outcome = new Int8Array(n * n), steps = new Int32Array(n * n);
+  const radians = Array.from(angles, a => a * (Math.PI / 180.0));
+  let trajectories = 0;
+  for (let i = 1; i < n; i++) {            // row 0 is θ₀ = −90°
+    for (let j = (n - 1) / 2; j < n; j++) {  // φ₀ ≥ 0
+      const r = kernel.deploy(lp0, tension, drag, radians[i], radians[j], initialLength, rtol, atol, maxSteps, null, 0);
+      const k = i * n + j;
+      finalLength[k] = r.finalLength; outcome[k] = r.outcome; steps[k] = r.accepted;
+      trajectories += 1;
+    }
+  }
+  for (let i = 0; i < n; i++) {
+    const from = i === 0 ? n - 1 : i;
+    for (let j = 0; j < n; j++) {
+      const jj = j < (n - 1) / 2 ? n - 1 - j : j;
+      const k = i * n + j, source = from * n + jj;
+      finalLength[k] = finalLength[source]; outcome[k] = outcome[source]; steps[k] = steps[source];
+    }
+  }
+  let sum = 0.0, full = 0, failed = 0, worst = -1, best = -1;
+  for (let k = 0; k < n * n; k++) {
+    sum += finalLength[k];
+    if (outcome[k] === kernel.FULL) full += 1;
+    if (outcome[k] === kernel.FAILED) { failed += 1; continue; }
+    if (worst < 0 || finalLength[k] < finalLength[worst]) worst = k;
+    if (best < 0 || finalLength[k] > finalLength[best]) best = k;
+  }
+  const ip = k => (k < 0 ? null : { pitchDeg: angles[Math.floor(k / n)], rollDeg: angles[k % n], finalLength: finalLength[k] });
+  return {
+    lp0, tension, stepDeg, n, angles, finalLength, outcome, steps, trajectories,
+    ad: failed ? NaN : 100.0 * (sum / (n * n)), pfd: failed ? NaN : 100.0 * full / (n * n), failed,
+    worst: ip(worst), best: ip(best),
+  };
+}
+
+// One run with its history: t̃, L̃, θ (unwrapped), φ and the tip's (x, y, z) in the orbital frame.
+export function trajectory(kernel, lp0, tension, pitchDeg, rollDeg, settings, samples = 8) {
+  const { rtol, atol, initialLength, maxSteps, drag } = settings;
+  const out = { time: [], length: [], pitchDeg: [], rollDeg: [], x: [], y: [], z: [], step: [] };
+  let turns = 0, previous = null;
+  const record = (t, s, inside) => {
+    const inPlane = Math.sqrt(s[0] * s[0] + s[1] * s[1]);
+    let pitch = Math.atan2(s[1], s[0]);
+    if (previous !== null) {
+      while (pitch + turns - previous > Math.PI) turns -= 2 * Math.PI;
+      while (pitch + turns - previous < -Math.PI) turns += 2 * Math.PI;
+    }
+    previous = pitch + turns;
+    out.time.push(t); out.length.push(Math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]));
+    out.pitchDeg.push(previous * 180 / Math.PI); out.rollDeg.push(Math.atan2(s[2], inPlane) * 180 / Math.PI);
+    out.x.push(s[0]); out.y.push(s[1]); out.z.push(s[2]); out.step.push(!inside);
+  };
+  const r = kernel.deploy(lp0, tension, drag, pitchDeg * (Math.PI / 180.0), rollDeg * (Math.PI / 180.0),
+                          initialLength, rtol, atol, maxSteps, record, samples);
+  return Object.assign(out, { finalLength: r.finalLength, outcome: r.outcome, steps: r.accepted,
+                              finalTime: r.finalTime, lp0, tension, pitch0Deg: pitchDeg, roll0Deg: rollDeg });
+}
+
+// Eq. (7) as tetherlib.parameters.to_nondimensional, with the library's μ and R_e.
+export function toNondimensional(physics, altitudeM, lengthM, tensionN, massKg, speedMps) {
+  const omega = Math.sqrt(physics.mu / Math.pow(physics.earthRadius + altitudeM, 3));
+  return [speedMps / (omega * lengthM), tensionN / (massKg * lengthM * (omega * omega))];
+}
+
+// ---------------------------------------------------------------- drawing
+
+const GRAYS = ["#000000", "#333333", "#666666", "#999999", "#cccccc", "#ffffff"];
+const LABELS = ["[0, 10)", "[10, 25)", "[25, 50)", "[50, 75)", "[75, 100)", "100"];
+const LP = "L\u0303\u2032\u2080", TT = "T\u0303\u2080";   // L̃′₀, T̃₀
+
+function decode(b64) {
+  const raw = atob(b64 || "");
+  const out = new Uint8Array(raw.length);
+  for (let i = 0; i < raw.length; i++) out[i] = raw.charCodeAt(i);
+  return out;
+}
+// shade 0–5 of a final length in % (plotting.deployment_shade), −1 for a failed run
+function shadeOfLength(length, full, failed) {
+  if (failed) return -1;
+  if (full) return 5;
+  const p = 100 * length;
+  return p < 10 ? 0 : p < 25 ? 1 : p < 50 ? 2 : p < 75 ? 3 : 4;
+}
+function shadeOfCode(code) {   // the live explorer's bytes (explorer.encode_final_length)
+  return code === 255 ? -1 : code === 200 ? 5 : shadeOfLength(code / 200, false, false);
+}
+function blit(ctx, cols, rows, shadeAt, x, y, w, h) {
+  if (!cols || !rows) return;
+  const off = document.createElement("canvas"); off.width = cols; off.height = rows;
+  const octx = off.getContext("2d"), image = octx.createImageData(cols, rows);
+  for (let i = 0; i < rows; i++) for (let j = 0; j < cols; j++) {
+    const s = shadeAt(i * cols + j), p = 4 * ((rows - 1 - i) * cols + j);
+    const level = s < 0 ? [214, 39, 40] : [51 * s, 51 * s, 51 * s];
+    image.data[p] = level[0]; image.data[p + 1] = level[1]; image.data[p + 2] = level[2]; image.data[p + 3] = 255;
+  }
+  octx.putImageData(image, 0, 0);
+  ctx.imageSmoothingEnabled = false;
+  ctx.drawImage(off, x, y, w, h);
+}
+const fmt = (x, digits) => (Number.isFinite(x) ? x.toFixed(digits) : "n/a");
+const BOX = { left: 44, bottom: 34, top: 8, right: 8 };
+
+function axesFrame(ctx, W, H) {
+  return { x: BOX.left, y: BOX.top, w: W - BOX.left - BOX.right, h: H - BOX.top - BOX.bottom };
+}
+function labels(ctx, W, H, f, xlabel, ylabel) {
+  ctx.fillStyle = "#000"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
+  ctx.fillText(xlabel, f.x + f.w / 2, H - 4);
+  ctx.save(); ctx.translate(11, f.y + f.h / 2); ctx.rotate(-Math.PI / 2); ctx.fillText(ylabel, 0, 0); ctx.restore();
+}
+
+function drawAttitudeMap(canvas, n, shadeAt, selected) {
+  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height, f = axesFrame(ctx, W, H);
+  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
+  blit(ctx, n, n, shadeAt, f.x, f.y, f.w, f.h);
+  ctx.strokeStyle = "#444"; ctx.strokeRect(f.x, f.y, f.w, f.h);
+  ctx.fillStyle = "#000"; ctx.font = "11px sans-serif";
+  for (const deg of [-90, -45, 0, 45, 90]) {
+    const u = (deg + 90) / 180;
+    ctx.textAlign = "center"; ctx.fillText(String(deg), f.x + u * f.w, H - BOX.bottom + 14);
+    ctx.textAlign = "right"; ctx.fillText(String(deg), f.x - 4, f.y + (1 - u) * f.h + 4);
+  }
+  labels(ctx, W, H, f, "initial roll \u03c6\u2080 (deg)", "initial pitch \u03b8\u2080 (deg)");
+  if (selected) {
+    const cw = f.w / n, ch = f.h / n;
+    ctx.strokeStyle = "#d62728"; ctx.lineWidth = 2;
+    ctx.strokeRect(f.x + selected[1] * cw, f.y + (n - 1 - selected[0]) * ch, cw, ch); ctx.lineWidth = 1;
+  }
+}
+
+function drawLogMap(canvas, shades, nl, nt, range, point) {
+  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height, f = axesFrame(ctx, W, H);
+  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
+  blit(ctx, nl, nt, k => shades[k], f.x, f.y, f.w, f.h);
+  const lx = Math.log10(range[0]), ux = Math.log10(range[1]), ly = Math.log10(range[2]), uy = Math.log10(range[3]);
+  const X = v => f.x + (Math.log10(v) - lx) / (ux - lx) * f.w;
+  const Y = v => f.y + f.h - (Math.log10(v) - ly) / (uy - ly) * f.h;
+  ctx.strokeStyle = "#444"; ctx.strokeRect(f.x, f.y, f.w, f.h);
+  ctx.fillStyle = "#000"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
+  for (const v of [range[0], 1, 10, range[1]]) ctx.fillText(String(v), X(v), H - BOX.bottom + 14);
+  ctx.textAlign = "right";
+  for (const v of [range[2], 1, 10, 100, range[3]]) ctx.fillText(String(v), f.x - 4, Y(v) + 4);
+  labels(ctx, W, H, f, LP, TT);
+  ctx.strokeStyle = "#d62728"; ctx.lineWidth = 2; ctx.beginPath();
+  ctx.arc(X(point[0]), Y(point[1]), 5, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1;
+}
+
+function niceTicks(lo, hi) {
+  const span = hi - lo || 1, raw = span / 4, mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const step = [1, 2, 5, 10].map(m => m * mag).find(s => s >= raw);
+  const ticks = [];
+  for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) ticks.push(Math.abs(v) < 1e-12 ? 0 : v);
+  return ticks;
+}
+function tickText(v) { return Math.abs(v) >= 1000 || (Math.abs(v) < 0.01 && v !== 0) ? v.toExponential(0) : String(+v.toPrecision(4)); }
+
+// Lines in a box: series = [{x, y, color, label}], the terminal event marked on each; equal = same scale.
+function drawLines(ctx, f, series, xlabel, ylabel, equal) {
+  let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+  for (const s of series) for (let i = 0; i < s.x.length; i++) {
+    x0 = Math.min(x0, s.x[i]); x1 = Math.max(x1, s.x[i]); y0 = Math.min(y0, s.y[i]); y1 = Math.max(y1, s.y[i]);
+  }
+  if (!(x1 > x0)) { x0 -= 1; x1 += 1; }
+  if (!(y1 > y0)) { y0 -= 1; y1 += 1; }
+  const pad = 0.05 * (y1 - y0); y0 -= pad; y1 += pad;
+  if (equal) {
+    const scale = Math.max((x1 - x0) / f.w, (y1 - y0) / f.h), cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+    x0 = cx - scale * f.w / 2; x1 = cx + scale * f.w / 2; y0 = cy - scale * f.h / 2; y1 = cy + scale * f.h / 2;
+  }
+  const X = v => f.x + (v - x0) / (x1 - x0) * f.w, Y = v => f.y + f.h - (v - y0) / (y1 - y0) * f.h;
+  ctx.strokeStyle = "#444"; ctx.lineWidth = 1; ctx.strokeRect(f.x, f.y, f.w, f.h);
+  ctx.fillStyle = "#000"; ctx.font = "10px sans-serif";
+  ctx.textAlign = "center";
+  for (const v of niceTicks(x0, x1)) ctx.fillText(tickText(v), X(v), f.y + f.h + 12);
+  ctx.textAlign = "right";
+  for (const v of niceTicks(y0, y1)) ctx.fillText(tickText(v), f.x - 3, Y(v) + 3);
+  ctx.textAlign = "center"; ctx.font = "11px sans-serif";
+  ctx.fillText(xlabel, f.x + f.w / 2, f.y + f.h + 26);
+  ctx.save(); ctx.translate(f.x - 32, f.y + f.h / 2); ctx.rotate(-Math.PI / 2); ctx.fillText(ylabel, 0, 0); ctx.restore();
+  ctx.save(); ctx.beginPath(); ctx.rect(f.x, f.y, f.w, f.h); ctx.clip();
+  series.forEach((s, k) => {
+    ctx.strokeStyle = s.color; ctx.lineWidth = 1.5; ctx.beginPath();
+    for (let i = 0; i < s.x.length; i++) (i ? ctx.lineTo : ctx.moveTo).call(ctx, X(s.x[i]), Y(s.y[i]));
+    ctx.stroke();
+    const last = s.x.length - 1;
+    ctx.fillStyle = s.color; ctx.beginPath(); ctx.arc(X(s.x[last]), Y(s.y[last]), 4, 0, 2 * Math.PI); ctx.fill();
+    if (s.label) { ctx.textAlign = "left"; ctx.fillText(s.label, f.x + 4 + 60 * k, f.y + 12); }
+  });
+  ctx.restore();
+}
+
+function drawTrajectory(canvas, run) {
+  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height;
+  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
+  const panelH = (H - 20) / 3 - 34;
+  const boxes = [0, 1, 2].map(k => ({ x: 46, y: 8 + k * (panelH + 34), w: W - 56, h: panelH }));
+  drawLines(ctx, boxes[0], [{ x: run.time, y: run.length, color: "#000" }], "", "L\u0303", false);
+  drawLines(ctx, boxes[1], [{ x: run.time, y: run.pitchDeg, color: "#1f77b4" }], "", "\u03b8 (deg)", false);
+  drawLines(ctx, boxes[2], [{ x: run.time, y: run.rollDeg, color: "#2ca02c" }], "t\u0303 = t\u03a9", "\u03c6 (deg)", false);
+}
+
+function drawPath(canvas, run) {
+  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height;
+  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
+  const half = (W - 30) / 2;
+  drawLines(ctx, { x: 44, y: 8, w: half - 44, h: H - 50 }, [{ x: run.y, y: run.x, color: "#000" }],
+            "along track y\u0303", "local vertical x\u0303", true);
+  drawLines(ctx, { x: half + 60, y: 8, w: half - 44, h: H - 50 }, [{ x: run.z, y: run.x, color: "#000" }],
+            "orbit normal z\u0303", "", true);
+}
+
+// ---------------------------------------------------------------- the widget
+
+function el(tag, attributes = {}, style = "") {
+  const node = document.createElement(tag);
+  Object.assign(node, attributes);
+  if (style) node.style.cssText = style;
+  return node;
+}
+
+function render({ model, el: host }) {
+  const root = el("div", { className: "tetherlib-explorer" },
+                  "font-family: sans-serif; font-size: 14px; max-width: 820px; box-sizing: border-box;");
+  const compute = model.get("mode") === "compute";
+  const range = model.get("log_range");
+  const controls = el("div", {}, "display: flex; flex-wrap: wrap; gap: 6px 16px; align-items: center;");
+  const makePair = (name, label, lo, hi) => {
+    const row = el("label", {}, "display: flex; flex-wrap: wrap; align-items: center; gap: 6px; flex: 1 1 300px;");
+    const text = el("span", { textContent: label + " =" }, "min-width: 3em;");
+    const box = el("input", { type: "number", className: "tl-number-" + name, min: String(lo), max: String(hi),
+                              step: "any", title: `${label} in [${lo}, ${hi}]` }, "width: 7em;");
+    const slider = el("input", { type: "range", className: "tl-slider-" + name, min: String(Math.log10(lo)),
+                                 max: String(Math.log10(hi)), step: "any", title: `log slider, ${label} in [${lo}, ${hi}]` },
+                      "flex: 1 1 120px; min-width: 100px;");
+    row.append(text, box, slider);
+    controls.append(row);
+    return { box, slider, lo, hi, label };
+  };
+  const lp0Pair = makePair("lp0", LP, range[0], range[1]);
+  const tensionPair = makePair("tension", TT, range[2], range[3]);
+  const stepRow = el("label", {}, "display: flex; align-items: center; gap: 6px;");
+  const stepSelect = el("select", { className: "tl-step" });
+  for (const value of model.get("step_choices")) {
+    stepSelect.append(el("option", { value: String(value), textContent: `${value}\u00b0` }));
+  }
+  stepRow.append(el("span", { textContent: "IP step" }), stepSelect);
+  controls.append(stepRow);
+
+  // dimensional panel: Eq. (7) with the library's constants
+  const physics = model.get("physics");
+  const dimensional = el("details", { className: "tl-dimensional" }, "margin: 6px 0;");
+  dimensional.append(el("summary", { textContent: "from a mission: h, L_f, T\u2080, m\u0304, L\u0307\u2080 \u2192 Eq. (7)" }));
+  const dimRow = el("div", {}, "display: flex; flex-wrap: wrap; gap: 6px 12px; margin-top: 4px;");
+  const dimBoxes = {};
+  for (const [name, label, factor] of [["altitude_km", "h (km)", 1e3], ["length_km", "L_f (km)", 1e3],
+                                       ["tension_mN", "T\u2080 (mN)", 1e-3], ["mass_kg", "m\u0304 (kg)", 1],
+                                       ["speed_mps", "L\u0307\u2080 (m/s)", 1]]) {
+    const item = el("label", {}, "display: flex; align-items: center; gap: 4px;");
+    const box = el("input", { type: "number", className: "tl-dim-" + name, step: "any", min: "0",
+                              value: String(model.get("dimensional")[name]) }, "width: 6.5em;");
+    dimBoxes[name] = { box, factor };
+    item.append(el("span", { textContent: label }), box);
+    dimRow.append(item);
+  }
+  const dimMessage = el("div", { className: "tl-dim-result" }, "font-family: monospace; margin-top: 4px;");
+  dimensional.append(dimRow, dimMessage);
+
+  const readout = el("div", {}, "margin: 6px 0; font-family: monospace; display: flex; flex-wrap: wrap; gap: 4px 16px;");
+  const ad = el("span", { className: "tl-ad" }), pfd = el("span", { className: "tl-pfd" });
+  const extremes = el("span", { className: "tl-extremes" }, "font-size: 12px;");
+  const point = el("div", { className: "tl-point" }, "font-size: 12px; color: #444;");
+  readout.append(ad, pfd, extremes);
+  const canvasStyle = "width: 100%; max-width: 400px; height: auto; flex: 1 1 280px;";
+  const figures = el("div", {}, "display: flex; flex-wrap: wrap; gap: 12px; width: 100%;");
+  const attitude = el("canvas", { width: 330, height: 310, className: "tl-attitude-map",
+                                  title: compute ? "click an initial position for its trajectory" : "" }, canvasStyle);
+  const logmap = el("canvas", { width: 330, height: 310, className: "tl-log-map" }, canvasStyle);
+  figures.append(attitude, logmap);
+  const legend = el("div", {}, "display: flex; flex-wrap: wrap; gap: 4px 10px; font-size: 12px; margin-top: 4px;");
+  GRAYS.forEach((g, i) => {
+    const item = el("span");
+    item.append(el("span", {}, `display:inline-block;width:12px;height:12px;background:${g};border:1px solid #888;vertical-align:middle`),
+                document.createTextNode(` ${LABELS[i]} %`));
+    legend.append(item);
+  });
+  const note = el("div", {}, "font-size: 12px; color: #555; margin-top: 4px;");
+  note.textContent = "Left: final length over the initial positions (6 shades, white = full deployment)" +
+    (compute ? "; click a cell for its trajectory." : ".") + ` Right: AD over (${LP}, ${TT}); red: this pair.`;
+  const runInfo = el("div", { className: "tl-trajectory-info" }, "font-family: monospace; font-size: 12px; margin-top: 8px;");
+  const runFigures = el("div", {}, "display: none; flex-wrap: wrap; gap: 12px; width: 100%;");
+  const history = el("canvas", { width: 330, height: 360, className: "tl-trajectory" }, canvasStyle);
+  const path = el("canvas", { width: 400, height: 240, className: "tl-path" }, canvasStyle + "max-width: 480px;");
+  runFigures.append(history, path);
+  if (compute) root.append(controls, dimensional);
+  root.append(readout, point, figures, legend, note);
+  if (compute) root.append(runInfo, runFigures);
+  host.append(root);
+
+  const logShades = decode(model.get("log_shades_b64"));
+  const drawLog = (lp0, tension) => drawLogMap(logmap, logShades, model.get("log_lp0_count"),
+                                               model.get("log_tension_count"), range, [lp0, tension]);
+
+  if (!compute) {   // the live explorer: Python computes, the page draws
+    const draw = () => {
+      const n = model.get("n_angles"), codes = decode(model.get("current_b64"));
+      const lp0 = model.get("lp0"), tension = model.get("tension");
+      ad.textContent = `AD = ${fmt(model.get("current_ad"), 2)} %`;
+      pfd.textContent = `PFD = ${fmt(model.get("current_pfd"), 2)} %`;
+      point.textContent = `computed by the kernel for (${LP}, ${TT}) = (${fmt(lp0, 4)}, ${fmt(tension, 4)}), ${n} \u00d7 ${n} IPs`;
+      drawAttitudeMap(attitude, n, k => shadeOfCode(codes[k]), null);
+      drawLog(lp0, tension);
+    };
+    for (const name of ["lp0", "tension", "current_b64", "current_ad", "current_pfd", "n_angles"]) {
+      model.on("change:" + name, draw);
+    }
+    draw();
+    return;
+  }
+
+  const kernel = makeKernel(model.get("method"));
+  const settings = { rtol: model.get("rtol"), atol: model.get("atol"), initialLength: model.get("initial_length"),
+                     maxSteps: model.get("max_steps"), drag: model.get("drag") };
+  let state = { lp0: model.get("lp0"), tension: model.get("tension"), stepDeg: model.get("step_deg") };
+  let map = null, selected = null, timer = null;
+  const clamp = (v, p) => Math.min(p.hi, Math.max(p.lo, v));
+  const show = v => String(+v.toPrecision(6));
+
+  function showControls(except) {
+    for (const [p, v] of [[lp0Pair, state.lp0], [tensionPair, state.tension]]) {
+      if (except !== p.box) p.box.value = show(v);
+      if (except !== p.slider) p.slider.value = String(Math.log10(v));
+    }
+    stepSelect.value = String(state.stepDeg);
+  }
+  function computeMap() {
+    timer = null;
+    const started = performance.now();
+    map = deploymentMap(kernel, state.lp0, state.tension, state.stepDeg, settings);
+    const milliseconds = performance.now() - started;
+    selected = null;
+    ad.textContent = `AD = ${fmt(map.ad, 2)} %`;
+    pfd.textContent = `PFD = ${fmt(map.pfd, 2)} %`;
+    const ipText = e => (e ? `(\u03b8\u2080, \u03c6\u2080) = (${e.pitchDeg}\u00b0, ${e.rollDeg}\u00b0): L\u0303 = ${fmt(e.finalLength, 4)}` : "n/a");
+    extremes.textContent = `worst IP ${ipText(map.worst)}; best IP ${ipText(map.best)}`;
+    point.textContent = `computed in this page for (${LP}, ${TT}) = (${show(state.lp0)}, ${show(state.tension)}): ` +
+      `${map.n} \u00d7 ${map.n} IPs (${map.trajectories} integrated, the rest by symmetry) in ${milliseconds.toFixed(0)} ms` +
+      (map.failed ? `; ${map.failed} runs failed` : "");
+    const n = map.n;
+    drawAttitudeMap(attitude, n, k => shadeOfLength(map.finalLength[k], map.outcome[k] === kernel.FULL,
+                                                    map.outcome[k] === kernel.FAILED), null);
+    drawLog(state.lp0, state.tension);
+    root.tetherlibLastMap = { lp0: state.lp0, tension: state.tension, stepDeg: state.stepDeg, n,
+                              finalLength: Array.from(map.finalLength), outcome: Array.from(map.outcome),
+                              ad: map.ad, pfd: map.pfd, worst: map.worst, best: map.best, milliseconds,
+                              rtol: settings.rtol, atol: settings.atol, initialLength: settings.initialLength };
+    runInfo.textContent = "";
+    runFigures.style.display = "none";
+    root.dispatchEvent(new CustomEvent("tetherlib-map", { detail: root.tetherlibLastMap }));
+  }
+  // Coalesce: every change only records the latest state; one map is computed for it when the
+  // browser is free again, so a drag never queues maps for positions already left.
+  function request(changes, except) {
+    Object.assign(state, changes);
+    showControls(except);
+    if (timer === null) timer = setTimeout(computeMap, 0);
+    model.set("lp0", state.lp0); model.set("tension", state.tension); model.set("step_deg", state.stepDeg);
+    model.save_changes();   // in the static page there is no kernel: this only updates the local model
+  }
+  for (const [p, name] of [[lp0Pair, "lp0"], [tensionPair, "tension"]]) {
+    p.slider.addEventListener("input", () => request({ [name]: clamp(Math.pow(10, parseFloat(p.slider.value)), p) }, p.slider));
+    p.box.addEventListener("input", () => {   // while typing: only values in range recompute, the box is left alone
+      const v = parseFloat(p.box.value);
+      if (Number.isFinite(v) && v >= p.lo && v <= p.hi) request({ [name]: v }, p.box);
+    });
+    p.box.addEventListener("change", () => {
+      const v = parseFloat(p.box.value);
+      request(Number.isFinite(v) ? { [name]: clamp(v, p) } : {}, null);
+    });
+  }
+  stepSelect.addEventListener("change", () => request({ stepDeg: parseFloat(stepSelect.value) }, null));
+  function fromDimensional() {
+    const values = {};
+    for (const [name, { box, factor }] of Object.entries(dimBoxes)) values[name] = parseFloat(box.value) * factor;
+    const ok = Object.entries(values).every(([name, v]) => Number.isFinite(v) && (v > 0 || (v === 0 && (name === "altitude_km" || name === "tension_mN"))));
+    if (!ok) { dimMessage.textContent = "every value must be a number > 0 (h and T\u2080 may be 0)"; return; }
+    const [lp0, tension] = toNondimensional(physics, values.altitude_km, values.length_km, values.tension_mN,
+                                            values.mass_kg, values.speed_mps);
+    const inside = lp0 >= lp0Pair.lo && lp0 <= lp0Pair.hi && tension >= tensionPair.lo && tension <= tensionPair.hi;
+    dimMessage.textContent = `Eq. (7): (${LP}, ${TT}) = (${show(lp0)}, ${show(tension)})` +
+      (inside ? "" : " \u2014 outside the explorer's ranges; clipped to them");
+    root.tetherlibLastDimensional = { lp0, tension };
+    request({ lp0: clamp(lp0, lp0Pair), tension: clamp(tension, tensionPair) }, null);
+  }
+  for (const { box } of Object.values(dimBoxes)) box.addEventListener("input", fromDimensional);
+
+  attitude.addEventListener("click", event => {
+    if (!map) return;
+    const rect = attitude.getBoundingClientRect(), sx = attitude.width / rect.width, sy = attitude.height / rect.height;
+    const f = axesFrame(null, attitude.width, attitude.height);
+    const u = ((event.clientX - rect.left) * sx - f.x) / f.w, v = ((event.clientY - rect.top) * sy - f.y) / f.h;
+    if (u < 0 || u >= 1 || v < 0 || v >= 1) return;
+    const n = map.n, j = Math.floor(u * n), i = n - 1 - Math.floor(v * n);
+    selected = [i, j];
+    const run = trajectory(kernel, map.lp0, map.tension, map.angles[i], map.angles[j], settings);
+    drawAttitudeMap(attitude, n, k => shadeOfLength(map.finalLength[k], map.outcome[k] === kernel.FULL,
+                                                    map.outcome[k] === kernel.FAILED), selected);
+    const ending = run.outcome === kernel.FULL ? "full deployment (L\u0303 = 1)"
+      : run.outcome === kernel.STOPPED ? `stopped (L\u0303\u2032 = 0) at L\u0303 = ${fmt(run.finalLength, 4)}` : "failed";
+    runInfo.textContent = `IP (\u03b8\u2080, \u03c6\u2080) = (${run.pitch0Deg}\u00b0, ${run.roll0Deg}\u00b0): ${ending} at ` +
+      `t\u0303 = ${fmt(run.finalTime, 3)} after ${run.steps} steps (dot: the terminal event).`;
+    runFigures.style.display = "flex";
+    drawTrajectory(history, run);
+    drawPath(path, run);
+    root.tetherlibLastTrajectory = { pitchDeg: run.pitch0Deg, rollDeg: run.roll0Deg, finalLength: run.finalLength,
+                                     outcome: run.outcome, steps: run.steps, finalTime: run.finalTime,
+                                     samples: run.time.length };
+  });
+  showControls(null);
+  computeMap();
+}
+
+export default { render };
