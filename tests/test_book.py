@@ -14,7 +14,7 @@ FAST = {
     "book/02_dimensional": {"step_deg": 30.0, "grid_points": 3},
     "book/03_nondimensional": {"step_deg": 30.0, "log_points": 5, "grid_points": 6},
     "book/04_applications": {"step_deg": 30.0, "log_points": 5},
-    "book/05_explorer": {"points": 3, "step_deg": 30.0, "log_points": 5},
+    "book/05_explorer": {"step_deg": 30.0, "log_points": 5},
     "book/06_full_deployment": {"step_deg": 30.0, "log_points": 5, "points": 3},
     "book/07_convergence": {"step_deg": 30.0, "fine_step_deg": 15.0},
     "book/08_friction": {"step_deg": 30.0, "log_points": 5},
