@@ -6,7 +6,6 @@ exists (``.ci/run`` builds it with ``make book`` just before). Needs Debian's ``
 downloads a browser. Screenshots go to ``test-artifacts/browser/``.
 """
 
-import math
 import os
 import socket
 import subprocess
@@ -136,39 +135,3 @@ def test_chapter_renders_offline(browser, site, path):
     finally:
         context.close()
 
-
-def test_static_explorer_slider_shows_precomputed_point(browser, site):
-    import papermill
-
-    import tetherlib
-    from tetherlib.studies import explorer
-
-    defaults = {name: eval(spec["default"]) for name, spec in
-                papermill.inspect_notebook(str(ROOT / "book" / "05_explorer.ipynb")).items()}
-    lp0_values, tension_values = explorer.explorer_points(defaults["points"])
-    context, page, recorder = open_page(browser, site + "book/05_explorer.html")
-    try:
-        page.wait_for_selector(".tetherlib-explorer .tl-ad", timeout=30000)
-        view = page.locator(".tetherlib-explorer").first
-        before = view.locator(".tl-ad").text_content()
-        for j, i in [(3, 11), (12, 2)]:
-            for name, value in (("lp0", lp0_values[j]), ("tension", tension_values[i])):
-                view.locator(f".tl-slider-{name}").evaluate(
-                    "(input, v) => { input.value = String(v); input.dispatchEvent(new Event('input')); }",
-                    math.log10(value))
-            expected = tetherlib.deployment_map(lp0_values[j], tension_values[i], defaults["step_deg"],
-                                                defaults["rtol"], defaults["atol"])
-            assert view.locator(".tl-ad").text_content() == f"AD = {expected.average_deployment:.2f} %"
-            assert view.locator(".tl-pfd").text_content() == f"PFD = {expected.full_deployment:.2f} %"
-            assert f"L′₀ = {lp0_values[j]:.4f}" in view.locator(".tl-point").text_content()
-        assert view.locator(".tl-ad").text_content() != before
-        # a real drag with the mouse moves the shown pair too
-        slider = view.locator(".tl-slider-lp0")
-        box = slider.bounding_box()
-        page.mouse.click(box["x"] + 0.9 * box["width"], box["y"] + box["height"] / 2)
-        assert "L′₀ = " in view.locator(".tl-point").text_content()
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        view.screenshot(path=str(SHOTS / "static_explorer_after_drag.png"))
-        recorder.assert_clean()
-    finally:
-        context.close()

@@ -640,7 +640,8 @@ function render({ model, el: host }) {
   function request(changes, except) {
     Object.assign(state, changes);
     showControls(except);
-    if (timer === null) timer = setTimeout(computeMap, 0);
+    const shown = map && map.lp0 === state.lp0 && map.tension === state.tension && map.stepDeg === state.stepDeg;
+    if (timer === null && !shown) timer = setTimeout(computeMap, 0);
     model.set("lp0", state.lp0); model.set("tension", state.tension); model.set("step_deg", state.stepDeg);
     model.save_changes();   // in the static page there is no kernel: this only updates the local model
   }

@@ -1,0 +1,191 @@
+"""The book's explorer page in headless Chromium, offline: the map computed in the page is the library's.
+
+Uses the built book like ``tests/test_browser.py`` (whose fixtures it imports): ``make test`` builds
+it, or reuses ``_build/html`` with ``TETHERLIB_REUSE_BOOK=1``. The page's integration settings
+(tolerances, IP step) are read from the page itself, so the check holds whatever parameters the
+chapter was built with.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from test_browser import SHOTS, browser, open_page, site  # noqa: F401  (fixtures)
+from test_explorer import PAIRS
+
+import tetherlib
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+PAGE = "book/05_explorer.html"
+ROOT_SELECTOR = ".tetherlib-explorer"
+# The attitude map's plot frame inside its 330 × 310 canvas (explorer.js, BOX).
+FRAME = {"left": 44, "top": 8, "right": 8, "bottom": 34, "width": 330, "height": 310}
+
+
+def open_explorer(browser, site, width=1280):  # noqa: F811
+    context, page, recorder = open_page(browser, site + PAGE)
+    if width != 1280:
+        page.set_viewport_size({"width": width, "height": 900})
+    page.wait_for_selector(ROOT_SELECTOR + " .tl-ad", timeout=30000)
+    page.wait_for_function("s => document.querySelector(s).tetherlibLastMap", arg=ROOT_SELECTOR, timeout=30000)
+    return context, page, recorder, page.locator(ROOT_SELECTOR).first
+
+
+def last_map(page):
+    return page.evaluate("s => document.querySelector(s).tetherlibLastMap", ROOT_SELECTOR)
+
+
+def wait_for_pair(page, lp0, tension):
+    page.wait_for_function("([s, lp0, tension]) => { const m = document.querySelector(s).tetherlibLastMap;"
+                           " return m && m.lp0 === lp0 && m.tension === tension; }",
+                           arg=[ROOT_SELECTOR, lp0, tension], timeout=30000)
+    return last_map(page)
+
+
+def library_map(shown):
+    return tetherlib.deployment_map(shown["lp0"], shown["tension"], shown["stepDeg"], shown["rtol"], shown["atol"],
+                                    initial_length=shown["initialLength"])
+
+
+def assert_same_map(shown, expected):
+    final = np.array([math.nan if v is None else v for v in shown["finalLength"]]).reshape(expected.final_length.shape)
+    difference = float(np.max(np.abs(final - expected.final_length)))
+    assert difference <= 1e-9, f"page and library differ by {difference:.2e} at {shown['lp0']}, {shown['tension']}"
+    np.testing.assert_array_equal(np.array(shown["outcome"]).reshape(expected.outcome.shape), expected.outcome)
+    assert shown["ad"] == pytest.approx(expected.average_deployment, abs=0.01)
+    assert shown["pfd"] == expected.full_deployment
+    return difference
+
+
+def test_typed_pairs_give_the_library_maps(browser, site):  # noqa: F811
+    context, page, recorder, view = open_explorer(browser, site)
+    try:
+        boxes = view.locator("input[type=number]")
+        differences = []
+        for lp0, tension in PAIRS:
+            boxes.nth(0).fill(str(lp0))
+            boxes.nth(0).press("Enter")
+            boxes.nth(1).fill(str(tension))
+            boxes.nth(1).press("Enter")
+            shown = wait_for_pair(page, lp0, tension)
+            expected = library_map(shown)
+            differences.append(assert_same_map(shown, expected))
+            assert view.locator(".tl-ad").text_content() == f"AD = {shown['ad']:.2f} %"
+            assert view.locator(".tl-pfd").text_content() == f"PFD = {expected.full_deployment:.2f} %"
+            worst = expected.worst
+            assert f"worst IP (θ₀, φ₀) = ({worst[0]:g}°, {worst[1]:g}°)" in view.locator(".tl-extremes").text_content()
+        print(f"\nlargest per-IP difference page − library over {len(PAIRS)} typed pairs: {max(differences):.1e}")
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        view.screenshot(path=str(SHOTS / "explorer_typed_pair.png"))
+        recorder.assert_clean()
+    finally:
+        context.close()
+
+
+def test_a_drag_computes_only_the_latest_position(browser, site):  # noqa: F811
+    context, page, recorder, view = open_explorer(browser, site)
+    try:
+        # twenty slider positions arriving faster than maps: one map, for the last of them
+        counted = page.evaluate("""s => new Promise(resolve => {
+            const root = document.querySelector(s), slider = root.querySelector('.tl-slider-tension');
+            let maps = [];
+            root.addEventListener('tetherlib-map', e => maps.push(e.detail.tension));
+            for (let k = 0; k < 20; k++) {
+              slider.value = String(-0.5 + 0.1 * k);
+              slider.dispatchEvent(new Event('input'));
+            }
+            setTimeout(() => resolve({maps, last: Math.pow(10, parseFloat(slider.value))}), 1500);
+        })""", ROOT_SELECTOR)
+        assert counted["maps"] == [pytest.approx(counted["last"], rel=1e-12)]
+        # a real drag with the mouse ends on the map of where the slider was let go
+        slider = view.locator(".tl-slider-lp0")
+        box = slider.bounding_box()
+        y = box["y"] + box["height"] / 2
+        page.mouse.move(box["x"] + 0.2 * box["width"], y)
+        page.mouse.down()
+        for fraction in np.linspace(0.2, 0.7, 12):
+            page.mouse.move(box["x"] + fraction * box["width"], y)
+        page.mouse.up()
+        page.wait_for_timeout(500)
+        lp0 = 10 ** float(slider.input_value())
+        shown = last_map(page)
+        assert shown["lp0"] == pytest.approx(lp0, rel=1e-12)
+        assert float(view.locator("input[type=number]").nth(0).input_value()) == pytest.approx(lp0, rel=1e-5)
+        assert_same_map(shown, library_map(shown))
+        recorder.assert_clean()
+    finally:
+        context.close()
+
+
+def test_clicking_an_ip_shows_its_trajectory(browser, site):  # noqa: F811
+    context, page, recorder, view = open_explorer(browser, site)
+    try:
+        boxes = view.locator("input[type=number]")
+        boxes.nth(0).fill("2.02")
+        boxes.nth(1).fill("2.87")
+        shown = wait_for_pair(page, 2.02, 2.87)
+        n, angles = shown["n"], np.linspace(-90, 90, shown["n"])
+        canvas = view.locator(".tl-attitude-map")
+        rect = canvas.bounding_box()
+        plot_w = FRAME["width"] - FRAME["left"] - FRAME["right"]
+        plot_h = FRAME["height"] - FRAME["top"] - FRAME["bottom"]
+        for i, j in [(n - 1 - n // 6, n // 4), (n // 2, n - 1)]:   # (θ₀ row i, φ₀ column j)
+            x = (FRAME["left"] + (j + 0.5) / n * plot_w) * rect["width"] / FRAME["width"]
+            y = (FRAME["top"] + (n - 1 - i + 0.5) / n * plot_h) * rect["height"] / FRAME["height"]
+            canvas.click(position={"x": x, "y": y})
+            run = page.evaluate("s => document.querySelector(s).tetherlibLastTrajectory", ROOT_SELECTOR)
+            assert (run["pitchDeg"], run["rollDeg"]) == (angles[i], angles[j])
+            expected = tetherlib.trajectory(2.02, 2.87, angles[i], angles[j], shown["rtol"], shown["atol"])
+            assert run["steps"] == expected.steps and run["outcome"] == expected.outcome
+            assert run["finalLength"] == pytest.approx(expected.final_length, abs=1e-9)
+            assert run["finalLength"] == pytest.approx(shown["finalLength"][i * n + j], abs=1e-12)
+            assert f"after {expected.steps} steps" in view.locator(".tl-trajectory-info").text_content()
+        assert view.locator(".tl-trajectory").is_visible() and view.locator(".tl-path").is_visible()
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        view.screenshot(path=str(SHOTS / "explorer_trajectory.png"))
+        recorder.assert_clean()
+    finally:
+        context.close()
+
+
+def test_dimensional_panel_and_step_choice(browser, site):  # noqa: F811
+    context, page, recorder, view = open_explorer(browser, site)
+    try:
+        view.locator(".tl-dimensional summary").click()
+        mission = {"altitude_km": 1000.0, "length_km": 2.4, "tension_mN": 185.0, "mass_kg": 10.0, "speed_mps": 3.0}
+        for name, value in mission.items():
+            view.locator(f".tl-dim-{name}").fill(str(value))
+        lp0, tension = tetherlib.to_nondimensional(1000e3, 2400.0, 0.185, 10.0, 3.0)
+        pair = page.evaluate("s => document.querySelector(s).tetherlibLastDimensional", ROOT_SELECTOR)
+        assert pair["lp0"] == pytest.approx(lp0, rel=1e-13) and pair["tension"] == pytest.approx(tension, rel=1e-13)
+        shown = wait_for_pair(page, pair["lp0"], pair["tension"])
+        assert float(view.locator("input[type=number]").nth(0).input_value()) == pytest.approx(lp0, rel=1e-5)
+        view.locator(".tl-step").select_option("2.5")
+        page.wait_for_function("s => document.querySelector(s).tetherlibLastMap.stepDeg === 2.5", arg=ROOT_SELECTOR)
+        shown = last_map(page)
+        assert shown["n"] == 73
+        assert_same_map(shown, library_map(shown))
+        recorder.assert_clean()
+    finally:
+        context.close()
+
+
+def test_usable_at_390_px(browser, site):  # noqa: F811
+    context, page, recorder, view = open_explorer(browser, site, width=390)
+    try:
+        view.scroll_into_view_if_needed()
+        overflow = page.evaluate("""s => [...document.querySelector(s).querySelectorAll('*')]
+            .filter(e => e.getClientRects().length && e.getBoundingClientRect().right > window.innerWidth + 0.5)
+            .map(e => e.className || e.tagName)""", ROOT_SELECTOR)
+        assert overflow == []
+        boxes = view.locator("input[type=number]")
+        assert boxes.nth(0).bounding_box()["y"] < boxes.nth(1).bounding_box()["y"], "the controls wrap"
+        boxes.nth(1).fill("13.7")
+        shown = wait_for_pair(page, last_map(page)["lp0"], 13.7)
+        assert_same_map(shown, library_map(shown))
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        view.screenshot(path=str(SHOTS / "explorer_390px.png"))
+        recorder.assert_clean()
+    finally:
+        context.close()
