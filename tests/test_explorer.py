@@ -130,6 +130,7 @@ def test_static_explorer_hands_the_page_the_library_constants():
     assert view.lp0 == pytest.approx(5.0 / (omega * 2850.0), rel=1e-4)
     assert view.tension == pytest.approx(0.1 / (17.5 * 2850.0 * omega_squared), rel=1e-4)
     assert len(decode(view.log_shades_b64)) == view.log_lp0_count * view.log_tension_count == 16
+    json.dumps(view.get_state(), allow_nan=False)   # what the page receives is plain JSON (no NaN)
     state_size = sum(len(str(value)) for value in view.get_state().values())
     assert state_size < 100_000, "no precomputed maps travel with the page"
 
@@ -183,6 +184,7 @@ def test_live_explorer_recomputes_on_every_change():
 def test_live_explorer_accepts_any_grid_step():
     live = explorer.live_explorer(step_deg=30.0, log_points=4, progress=False)
     assert live.view.n_angles == 7
+    json.dumps(live.view.get_state(), allow_nan=False)
     with pytest.raises(ValueError, match="^step_deg must divide 90"):
         explorer.live_explorer(step_deg=7.0, log_points=4, progress=False)
 

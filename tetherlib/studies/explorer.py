@@ -78,8 +78,8 @@ class MapView(anywidget.AnyWidget):
     # live mode: the map of the current pair, computed by the kernel
     n_angles = traitlets.Int(37).tag(sync=True)
     current_b64 = traitlets.Unicode("").tag(sync=True)
-    current_ad = traitlets.Float(math.nan, allow_none=True).tag(sync=True)
-    current_pfd = traitlets.Float(math.nan, allow_none=True).tag(sync=True)
+    current_ad = traitlets.Float(None, allow_none=True).tag(sync=True)   # None: not computed, or failed runs
+    current_pfd = traitlets.Float(None, allow_none=True).tag(sync=True)
     # background: AD shades of the log map, row-major over (tension, lp0)
     log_shades_b64 = traitlets.Unicode("").tag(sync=True)
     log_lp0_count = traitlets.Int(0).tag(sync=True)
@@ -172,10 +172,10 @@ class LiveExplorer:
         _log_background(self.view, log_points, rtol, atol, progress)
         self.lp0 = widgets.FloatLogSlider(value=lp0, base=10, min=math.log10(LOG_LP0_RANGE[0]),
                                           max=math.log10(LOG_LP0_RANGE[1]), step=0.005,
-                                          description="L′₀", readout_format=".4g", continuous_update=True)
+                                          description="L̃′₀", readout_format=".4g", continuous_update=True)
         self.tension = widgets.FloatLogSlider(value=tension, base=10, min=math.log10(LOG_TENSION_RANGE[0]),
                                               max=math.log10(LOG_TENSION_RANGE[1]), step=0.005,
-                                              description="T₀", readout_format=".4g", continuous_update=True)
+                                              description="T̃₀", readout_format=".4g", continuous_update=True)
         steps = {10.0: "10°", 5.0: "5° (paper)", 2.5: "2.5°", 1.0: "1°"}
         steps.setdefault(check_step_deg(step_deg), f"{step_deg:g}°")
         self.step = widgets.Dropdown(options=[(label, value) for value, label in sorted(steps.items(), reverse=True)],
@@ -192,7 +192,7 @@ class LiveExplorer:
                 "mass_kg": widgets.BoundedFloatText(MISSION["mass_kg"], min=0.001, max=1e6, description="m̄ (kg)"),
                 "speed_mps": widgets.BoundedFloatText(MISSION["speed_mps"], min=0.001, max=1e4, description="L̇₀ (m/s)"),
             }
-            apply = widgets.Button(description="set L′₀, T₀ from these")
+            apply = widgets.Button(description="set (L̃′₀, T̃₀) from these")
             apply.on_click(self._from_dimensional)
             rows.append(widgets.HBox(list(self.inputs.values())[:3]))
             rows.append(widgets.HBox(list(self.inputs.values())[3:] + [apply]))
@@ -209,7 +209,7 @@ class LiveExplorer:
             self.message.value = f"<b>{error}</b>"
             return
         outside = not (LOG_LP0_RANGE[0] <= lp0 <= LOG_LP0_RANGE[1] and LOG_TENSION_RANGE[0] <= tension <= LOG_TENSION_RANGE[1])
-        self.message.value = (f"(L′₀, T₀) = ({lp0:.4g}, {tension:.4g})" +
+        self.message.value = (f"(L̃′₀, T̃₀) = ({lp0:.4g}, {tension:.4g})" +
                               (" lies outside the paper's ranges; the sliders are clipped to them" if outside else ""))
         with self.view.hold_sync():
             self.lp0.value, self.tension.value = lp0, tension
@@ -220,15 +220,17 @@ class LiveExplorer:
             self.view.n_angles = int(result.pitch_deg.size)
             self.view.lp0, self.view.tension = float(result.lp0), float(result.tension)
             self.view.current_b64 = encode_final_length(result.final_length, result.outcome)
-            self.view.current_ad = result.average_deployment
-            self.view.current_pfd = result.full_deployment
+            failed = result.failed_count > 0   # NaN would not survive JSON
+            self.view.current_ad = None if failed else result.average_deployment
+            self.view.current_pfd = None if failed else result.full_deployment
         return result
 
 
 def live_explorer(lp0=1.8332, tension=2.1891, step_deg=5.0, **options):
-    """ipywidgets sliders (log T̃₀, log L̃′₀, IP step, dimensional inputs) that recompute the map live.
+    """ipywidgets sliders (log L̃′₀, log T̃₀, IP step, dimensional inputs) whose map the kernel recomputes.
 
-    Needs a running kernel; in a static page the sliders render but nothing recomputes.
+    Needs a running kernel (in a static page nothing could recompute: the book shows
+    :func:`live_explorer_figure` instead).
     Returns a :class:`LiveExplorer`; display its ``.widget``.
     """
     return LiveExplorer(lp0, tension, step_deg, **options)
