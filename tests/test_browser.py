@@ -3,26 +3,17 @@
 Builds the book (``tools/build_book.py``) unless ``TETHERLIB_REUSE_BOOK=1`` and ``_build/html``
 exists (``.ci/run`` builds it with ``make book`` just before). Needs Debian's ``chromium``
 (``make test`` installs it); playwright drives it through ``executable_path`` and never
-downloads a browser. Screenshots go to ``test-artifacts/browser/``.
+downloads a browser. Screenshots go to ``test-artifacts/browser/``. The ``site`` and ``browser``
+fixtures live in ``tests/conftest.py`` (shared with ``tests/test_explorer_browser.py``).
 """
 
-import os
-import socket
-import subprocess
-import sys
-import time
-import urllib.request
 from pathlib import Path
 from urllib.parse import urlparse
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HTML = ROOT / "_build" / "html"
 SHOTS = ROOT / "test-artifacts" / "browser"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -31,39 +22,6 @@ def chapter_pages():
     from test_book import NOTEBOOKS
 
     return [f"{name}.html" for name in NOTEBOOKS]
-
-
-@pytest.fixture(scope="session")
-def site():
-    if not (os.environ.get("TETHERLIB_REUSE_BOOK") == "1" and (HTML / "index.html").exists()):
-        subprocess.run([sys.executable, str(ROOT / "tools" / "build_book.py")], check=True, cwd=ROOT)
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    server = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
-                               "--directory", str(HTML)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    url = f"http://127.0.0.1:{port}/"
-    for _ in range(100):
-        try:
-            urllib.request.urlopen(url, timeout=1)
-            break
-        except OSError:
-            time.sleep(0.1)
-    yield url
-    server.terminate()
-    server.wait(timeout=10)
-
-
-@pytest.fixture(scope="session")
-def browser():
-    if not Path(CHROMIUM).exists():
-        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (make test does)")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as playwright:
-        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield instance
-        instance.close()
 
 
 class Recorder:

@@ -6,11 +6,12 @@ it, or reuses ``_build/html`` with ``TETHERLIB_REUSE_BOOK=1``. The page's integr
 chapter was built with.
 """
 
+import contextlib
 import math
 
 import numpy as np
 import pytest
-from test_browser import SHOTS, browser, open_page, site  # noqa: F401  (fixtures)
+from test_browser import SHOTS, open_page
 from test_explorer import PAIRS
 
 import tetherlib
@@ -23,13 +24,23 @@ ROOT_SELECTOR = ".tetherlib-explorer"
 FRAME = {"left": 44, "top": 8, "right": 8, "bottom": 34, "width": 330, "height": 310}
 
 
-def open_explorer(browser, site, width=1280):  # noqa: F811
+@contextlib.contextmanager
+def explorer(browser, site, width=1280, shot=None):
+    """(page, root locator) of the explorer page; on leaving: screenshot ``shot``, no errors, no external requests."""
     context, page, recorder = open_page(browser, site + PAGE)
-    if width != 1280:
-        page.set_viewport_size({"width": width, "height": 900})
-    page.wait_for_selector(ROOT_SELECTOR + " .tl-ad", timeout=30000)
-    page.wait_for_function("s => document.querySelector(s).tetherlibLastMap", arg=ROOT_SELECTOR, timeout=30000)
-    return context, page, recorder, page.locator(ROOT_SELECTOR).first
+    try:
+        if width != 1280:
+            page.set_viewport_size({"width": width, "height": 900})
+        page.wait_for_selector(ROOT_SELECTOR + " .tl-ad", timeout=30000)
+        page.wait_for_function("s => document.querySelector(s).tetherlibLastMap", arg=ROOT_SELECTOR, timeout=30000)
+        view = page.locator(ROOT_SELECTOR).first
+        yield page, view
+        if shot:
+            SHOTS.mkdir(parents=True, exist_ok=True)
+            view.screenshot(path=str(SHOTS / shot))
+        recorder.assert_clean()
+    finally:
+        context.close()
 
 
 def last_map(page):
@@ -58,9 +69,8 @@ def assert_same_map(shown, expected):
     return difference
 
 
-def test_typed_pairs_give_the_library_maps(browser, site):  # noqa: F811
-    context, page, recorder, view = open_explorer(browser, site)
-    try:
+def test_typed_pairs_give_the_library_maps(browser, site):
+    with explorer(browser, site, shot="explorer_typed_pair.png") as (page, view):
         boxes = view.locator("input[type=number]")
         differences = []
         for lp0, tension in PAIRS:
@@ -76,16 +86,10 @@ def test_typed_pairs_give_the_library_maps(browser, site):  # noqa: F811
             worst = expected.worst
             assert f"worst IP (θ₀, φ₀) = ({worst[0]:g}°, {worst[1]:g}°)" in view.locator(".tl-extremes").text_content()
         print(f"\nlargest per-IP difference page − library over {len(PAIRS)} typed pairs: {max(differences):.1e}")
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        view.screenshot(path=str(SHOTS / "explorer_typed_pair.png"))
-        recorder.assert_clean()
-    finally:
-        context.close()
 
 
-def test_a_drag_computes_only_the_latest_position(browser, site):  # noqa: F811
-    context, page, recorder, view = open_explorer(browser, site)
-    try:
+def test_a_drag_computes_only_the_latest_position(browser, site):
+    with explorer(browser, site) as (page, view):
         # twenty slider positions arriving faster than maps: one map, for the last of them
         counted = page.evaluate("""s => new Promise(resolve => {
             const root = document.querySelector(s), slider = root.querySelector('.tl-slider-tension');
@@ -113,14 +117,10 @@ def test_a_drag_computes_only_the_latest_position(browser, site):  # noqa: F811
         assert shown["lp0"] == pytest.approx(lp0, rel=1e-12)
         assert float(view.locator("input[type=number]").nth(0).input_value()) == pytest.approx(lp0, rel=1e-5)
         assert_same_map(shown, library_map(shown))
-        recorder.assert_clean()
-    finally:
-        context.close()
 
 
-def test_clicking_an_ip_shows_its_trajectory(browser, site):  # noqa: F811
-    context, page, recorder, view = open_explorer(browser, site)
-    try:
+def test_clicking_an_ip_shows_its_trajectory(browser, site):
+    with explorer(browser, site, shot="explorer_trajectory.png") as (page, view):
         boxes = view.locator("input[type=number]")
         boxes.nth(0).fill("2.02")
         boxes.nth(1).fill("2.87")
@@ -142,16 +142,10 @@ def test_clicking_an_ip_shows_its_trajectory(browser, site):  # noqa: F811
             assert run["finalLength"] == pytest.approx(shown["finalLength"][i * n + j], abs=1e-12)
             assert f"after {expected.steps} steps" in view.locator(".tl-trajectory-info").text_content()
         assert view.locator(".tl-trajectory").is_visible() and view.locator(".tl-path").is_visible()
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        view.screenshot(path=str(SHOTS / "explorer_trajectory.png"))
-        recorder.assert_clean()
-    finally:
-        context.close()
 
 
-def test_dimensional_panel_and_step_choice(browser, site):  # noqa: F811
-    context, page, recorder, view = open_explorer(browser, site)
-    try:
+def test_dimensional_panel_and_step_choice(browser, site):
+    with explorer(browser, site) as (page, view):
         view.locator(".tl-dimensional summary").click()
         mission = {"altitude_km": 1000.0, "length_km": 2.4, "tension_mN": 185.0, "mass_kg": 10.0, "speed_mps": 3.0}
         for name, value in mission.items():
@@ -166,14 +160,10 @@ def test_dimensional_panel_and_step_choice(browser, site):  # noqa: F811
         shown = last_map(page)
         assert shown["n"] == 73
         assert_same_map(shown, library_map(shown))
-        recorder.assert_clean()
-    finally:
-        context.close()
 
 
-def test_usable_at_390_px(browser, site):  # noqa: F811
-    context, page, recorder, view = open_explorer(browser, site, width=390)
-    try:
+def test_usable_at_390_px(browser, site):
+    with explorer(browser, site, width=390, shot="explorer_390px.png") as (page, view):
         view.scroll_into_view_if_needed()
         overflow = page.evaluate("""s => [...document.querySelector(s).querySelectorAll('*')]
             .filter(e => e.getClientRects().length && e.getBoundingClientRect().right > window.innerWidth + 0.5)
@@ -184,8 +174,3 @@ def test_usable_at_390_px(browser, site):  # noqa: F811
         boxes.nth(1).fill("13.7")
         shown = wait_for_pair(page, last_map(page)["lp0"], 13.7)
         assert_same_map(shown, library_map(shown))
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        view.screenshot(path=str(SHOTS / "explorer_390px.png"))
-        recorder.assert_clean()
-    finally:
-        context.close()
