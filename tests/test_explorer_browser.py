@@ -174,3 +174,48 @@ def test_usable_at_390_px(browser, site):
         boxes.nth(1).fill("13.7")
         shown = wait_for_pair(page, last_map(page)["lp0"], 13.7)
         assert_same_map(shown, library_map(shown))
+
+
+def test_the_widget_speaks_to_a_kernel(browser):
+    """The anywidget contract a kernel sees (JupyterLab): the page reports its pair through model.set and
+    save_changes, and a pair set from Python recomputes the page's map. Driven here by a stand-in model
+    holding the state Python gives the widget, in a blank page (no book needed)."""
+    from tetherlib.studies import explorer as explorer_module
+
+    state = {k: v for k, v in explorer_module.static_explorer(log_points=4, progress=False).get_state().items()
+             if not k.startswith("_")}
+    page = browser.new_page()
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.on("console", lambda message: message.type == "error" and errors.append(message.text))
+    try:
+        page.goto("about:blank")
+        page.evaluate("""async ([source, state]) => {
+            const url = URL.createObjectURL(new Blob([source], { type: "text/javascript" }));
+            const widget = (await import(url)).default;
+            const listeners = {};
+            window.saved = [];
+            window.model = {
+              get: name => state[name],
+              set: (name, value) => { const old = state[name]; state[name] = value;
+                                      if (old !== value) (listeners["change:" + name] || []).forEach(f => f()); },
+              on: (event, f) => (listeners[event] = listeners[event] || []).push(f),
+              save_changes: () => window.saved.push([state.lp0, state.tension, state.step_deg]),
+            };
+            const host = document.createElement("div");
+            document.body.append(host);
+            widget.render({ model: window.model, el: host });
+        }""", [explorer_module.ESM.read_text(), state])
+        page.wait_for_function("s => document.querySelector(s).tetherlibLastMap", arg=ROOT_SELECTOR)
+        # the kernel sets a pair: the page follows and computes it
+        page.evaluate("() => { model.set('lp0', 6.66); model.set('tension', 41.3); }")
+        shown = wait_for_pair(page, 6.66, 41.3)
+        assert_same_map(shown, library_map(shown))
+        assert page.locator("input[type=number]").nth(0).input_value() == "6.66"
+        # the reader types a pair: the kernel's model receives it
+        page.locator("input[type=number]").nth(1).fill("0.55")
+        wait_for_pair(page, 6.66, 0.55)
+        assert page.evaluate("() => saved.at(-1)") == [6.66, 0.55, 5.0]
+        assert errors == []
+    finally:
+        page.close()

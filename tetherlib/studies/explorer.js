@@ -671,6 +671,17 @@ function render({ model, el: host }) {
     request({ lp0: clamp(lp0, lp0Pair), tension: clamp(tension, tensionPair) }, null);
   }
   for (const { box } of Object.values(dimBoxes)) box.addEventListener("input", fromDimensional);
+  // With a kernel (JupyterLab), the pair set from Python moves the page too; the page's own
+  // model.set calls come back here with the values it already has and are ignored.
+  for (const [trait, key, pair] of [["lp0", "lp0", lp0Pair], ["tension", "tension", tensionPair], ["step_deg", "stepDeg", null]]) {
+    model.on("change:" + trait, () => {
+      let value = model.get(trait);
+      if (value === state[key] || !Number.isFinite(value)) return;
+      if (pair) value = clamp(value, pair);
+      else if (!model.get("step_choices").includes(value)) return;
+      request({ [key]: value }, null);
+    });
+  }
 
   attitude.addEventListener("click", event => {
     if (!map) return;
