@@ -84,6 +84,18 @@ def test_page_kernel_gives_the_library_maps(tmp_path, step_deg, rtol, atol):
         assert page["trajectories"] == reduced.task_pitch_deg.size
 
 
+def test_the_pairs_lie_on_no_grid_of_the_book():
+    from tetherlib.studies.case_studies import grid_axes
+    from tetherlib.studies.paper import log_axes
+    from tetherlib.sweeps import log_values
+
+    grids = [log_axes(101), grid_axes(30), (log_values(0.2, 22.0, 16), log_values(0.1, 220.0, 16))]
+    for lp0, tension in PAIRS:
+        for lp0_values, tension_values in grids:
+            on_grid = (np.isclose(lp0_values, lp0, rtol=1e-6).any() and np.isclose(tension_values, tension, rtol=1e-6).any())
+            assert not on_grid, (lp0, tension)
+
+
 def test_the_dip_pair_needs_the_dip_search():
     """Without the search inside a step (ode45's sign test at the step ends) the map of DIP_PAIR differs."""
     angles = attitude_grid(5.0)
