@@ -6,7 +6,8 @@ Loads ``tetherlib/studies/explorer.js`` (the widget's ES module) into a blank pa
 ``/usr/bin/chromium`` through playwright, with the method's constants from
 :func:`tetherlib.core.stepper.method_constants`, and times ``deploymentMap`` with the page's
 ``performance.now`` for a few pairs: at the explorer's tolerances (the library defaults, rtol 1e-8,
-atol 1e-10) and at the speed table's rtol 1e-6 / atol 1e-9. After warm-up runs, it prints the
+atol 1e-10) and at the speed table's rtol 1e-6 / atol 1e-9, and one 181 × 181 map (1° step).
+After warm-up runs, it prints the
 median and the fastest of ``--repeats`` maps, and the mean accepted steps per trajectory.
 Asserts nothing.
 """
@@ -25,18 +26,18 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-net
         "--disable-component-update", "--disable-sync", "--no-first-run"]
 PAIRS = [(1.8332, 2.1891), (2.02, 2.87), (0.37, 0.55), (15.1, 150.7)]
 
-TIMING = """async ([source, method, settings, pairs, repeats]) => {
+TIMING = """async ([source, method, settings, pairs, repeats, stepDeg]) => {
   const url = URL.createObjectURL(new Blob([source], { type: "text/javascript" }));
   const { makeKernel, deploymentMap } = await import(url);
   const kernel = makeKernel(method);
   const rows = [];
   for (const [lp0, tension] of pairs) {
-    for (let k = 0; k < 5; k++) deploymentMap(kernel, lp0, tension, 5.0, settings);   // warm-up (JIT)
+    for (let k = 0; k < 3; k++) deploymentMap(kernel, lp0, tension, stepDeg, settings);   // warm-up (JIT)
     const times = [];
     let map;
     for (let k = 0; k < repeats; k++) {
       const started = performance.now();
-      map = deploymentMap(kernel, lp0, tension, 5.0, settings);
+      map = deploymentMap(kernel, lp0, tension, stepDeg, settings);
       times.push(performance.now() - started);
     }
     times.sort((a, b) => a - b);
@@ -61,12 +62,16 @@ def main(argv=None):
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = browser.new_page()
         page.goto("about:blank")
-        for rtol, atol in [(DEFAULT_RTOL, DEFAULT_ATOL), (1e-6, 1e-9)]:
+        runs = [(5.0, DEFAULT_RTOL, DEFAULT_ATOL, PAIRS, args.repeats), (5.0, 1e-6, 1e-9, PAIRS, args.repeats),
+                (1.0, DEFAULT_RTOL, DEFAULT_ATOL, PAIRS[1:2], 5)]
+        for step_deg, rtol, atol, pairs, repeats in runs:
             settings = {"rtol": rtol, "atol": atol, "initialLength": INITIAL_LENGTH, "maxSteps": DEFAULT_MAX_STEPS,
                         "drag": 0.0}
-            result = page.evaluate(TIMING, [ESM.read_text(), method_constants(), settings, PAIRS, args.repeats])
-            print(f"\none 37 x 37 map in {result['userAgent'].split(')')[-1].strip().split(' ')[0] or 'Chromium'}, "
-                  f"rtol {rtol:g} / atol {atol:g} (median / fastest of {args.repeats}):")
+            result = page.evaluate(TIMING, [ESM.read_text(), method_constants(), settings, pairs, repeats, step_deg])
+            n = 2 * round(90 / step_deg) + 1
+            print(f"\none {n} x {n} map (IP step {step_deg:g} deg) in "
+                  f"{result['userAgent'].split(')')[-1].strip().split(' ')[0] or 'Chromium'}, "
+                  f"rtol {rtol:g} / atol {atol:g} (median / fastest of {repeats}):")
             for row in result["rows"]:
                 print(f"  (L'0, T0) = ({row['lp0']:g}, {row['tension']:g}): {row['median']:6.1f} ms / "
                       f"{row['fastest']:5.1f} ms   ({row['trajectories']} trajectories, "
