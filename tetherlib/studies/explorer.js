@@ -549,7 +549,7 @@ function render({ model, el: host }) {
   const point = el("div", { className: "tl-point" }, "font-size: 12px; color: #444;");
   readout.append(ad, pfd, extremes);
   const canvasStyle = "width: 100%; max-width: 400px; height: auto; flex: 1 1 280px;";
-  const figures = el("div", {}, "display: flex; flex-wrap: wrap; gap: 12px; width: 100%;");
+  const figures = el("div", {}, "display: flex; flex-wrap: wrap; align-items: flex-start; gap: 12px; width: 100%;");
   const attitude = el("canvas", { width: 330, height: 310, className: "tl-attitude-map",
                                   title: compute ? "click an initial position for its trajectory" : "" }, canvasStyle);
   const logmap = el("canvas", { width: 330, height: 310, className: "tl-log-map" }, canvasStyle);
@@ -565,7 +565,7 @@ function render({ model, el: host }) {
   note.textContent = "Left: final length over the initial positions (6 shades, white = full deployment)" +
     (compute ? "; click a cell for its trajectory." : ".") + ` Right: AD over (${LP}, ${TT}); red: this pair.`;
   const runInfo = el("div", { className: "tl-trajectory-info" }, "font-family: monospace; font-size: 12px; margin-top: 8px;");
-  const runFigures = el("div", {}, "display: none; flex-wrap: wrap; gap: 12px; width: 100%;");
+  const runFigures = el("div", {}, "display: none; flex-wrap: wrap; align-items: flex-start; gap: 12px; width: 100%;");
   const history = el("canvas", { width: 330, height: 360, className: "tl-trajectory" }, canvasStyle);
   const path = el("canvas", { width: 400, height: 240, className: "tl-path" }, canvasStyle + "max-width: 480px;");
   runFigures.append(history, path);
