@@ -101,8 +101,11 @@ def test_the_dip_pair_needs_the_dip_search():
     angles = attitude_grid(5.0)
     reduced = reduce_grid(angles, angles)
     arrays = [np.array([v]) for v in (*DIP_PAIR, 0.0)]
-    searched = integrate_reduced(*arrays, reduced, constants.INITIAL_LENGTH, 1e-8, 1e-10, 100_000, True, 0).final_length
-    ends_only = integrate_reduced(*arrays, reduced, constants.INITIAL_LENGTH, 1e-8, 1e-10, 100_000, True, 1).final_length
+    def final_length(event_checks):
+        return integrate_reduced(*arrays, reduced, constants.INITIAL_LENGTH, 1e-8, 1e-10, 100_000, True,
+                                 event_checks).final_length
+
+    searched, ends_only = final_length(0), final_length(1)
     assert np.max(np.abs(searched - ends_only)) > 0.1
 
 
