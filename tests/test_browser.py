@@ -3,27 +3,17 @@
 Builds the book (``tools/build_book.py``) unless ``TETHERLIB_REUSE_BOOK=1`` and ``_build/html``
 exists (``.ci/run`` builds it with ``make book`` just before). Needs Debian's ``chromium``
 (``make test`` installs it); playwright drives it through ``executable_path`` and never
-downloads a browser. Screenshots go to ``test-artifacts/browser/``.
+downloads a browser. Screenshots go to ``test-artifacts/browser/``. The ``site`` and ``browser``
+fixtures live in ``tests/conftest.py`` (shared with ``tests/test_explorer_browser.py``).
 """
 
-import math
-import os
-import socket
-import subprocess
-import sys
-import time
-import urllib.request
 from pathlib import Path
 from urllib.parse import urlparse
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HTML = ROOT / "_build" / "html"
 SHOTS = ROOT / "test-artifacts" / "browser"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -32,39 +22,6 @@ def chapter_pages():
     from test_book import NOTEBOOKS
 
     return [f"{name}.html" for name in NOTEBOOKS]
-
-
-@pytest.fixture(scope="session")
-def site():
-    if not (os.environ.get("TETHERLIB_REUSE_BOOK") == "1" and (HTML / "index.html").exists()):
-        subprocess.run([sys.executable, str(ROOT / "tools" / "build_book.py")], check=True, cwd=ROOT)
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    server = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
-                               "--directory", str(HTML)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    url = f"http://127.0.0.1:{port}/"
-    for _ in range(100):
-        try:
-            urllib.request.urlopen(url, timeout=1)
-            break
-        except OSError:
-            time.sleep(0.1)
-    yield url
-    server.terminate()
-    server.wait(timeout=10)
-
-
-@pytest.fixture(scope="session")
-def browser():
-    if not Path(CHROMIUM).exists():
-        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (make test does)")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as playwright:
-        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield instance
-        instance.close()
 
 
 class Recorder:
@@ -136,39 +93,3 @@ def test_chapter_renders_offline(browser, site, path):
     finally:
         context.close()
 
-
-def test_static_explorer_slider_shows_precomputed_point(browser, site):
-    import papermill
-
-    import tetherlib
-    from tetherlib.studies import explorer
-
-    defaults = {name: eval(spec["default"]) for name, spec in
-                papermill.inspect_notebook(str(ROOT / "book" / "05_explorer.ipynb")).items()}
-    lp0_values, tension_values = explorer.explorer_points(defaults["points"])
-    context, page, recorder = open_page(browser, site + "book/05_explorer.html")
-    try:
-        page.wait_for_selector(".tetherlib-explorer .tl-ad", timeout=30000)
-        view = page.locator(".tetherlib-explorer").first
-        before = view.locator(".tl-ad").text_content()
-        for j, i in [(3, 11), (12, 2)]:
-            for name, value in (("lp0", lp0_values[j]), ("tension", tension_values[i])):
-                view.locator(f".tl-slider-{name}").evaluate(
-                    "(input, v) => { input.value = String(v); input.dispatchEvent(new Event('input')); }",
-                    math.log10(value))
-            expected = tetherlib.deployment_map(lp0_values[j], tension_values[i], defaults["step_deg"],
-                                                defaults["rtol"], defaults["atol"])
-            assert view.locator(".tl-ad").text_content() == f"AD = {expected.average_deployment:.2f} %"
-            assert view.locator(".tl-pfd").text_content() == f"PFD = {expected.full_deployment:.2f} %"
-            assert f"L′₀ = {lp0_values[j]:.4f}" in view.locator(".tl-point").text_content()
-        assert view.locator(".tl-ad").text_content() != before
-        # a real drag with the mouse moves the shown pair too
-        slider = view.locator(".tl-slider-lp0")
-        box = slider.bounding_box()
-        page.mouse.click(box["x"] + 0.9 * box["width"], box["y"] + box["height"] / 2)
-        assert "L′₀ = " in view.locator(".tl-point").text_content()
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        view.screenshot(path=str(SHOTS / "static_explorer_after_drag.png"))
-        recorder.assert_clean()
-    finally:
-        context.close()
