@@ -1,0 +1,145 @@
+"""How long a deployment takes and what attitude motion it leaves, for the paper's missions.
+
+The map kernel integrates every initial position (IP) to its terminal event (the stop
+L̃′ = 0 or full length L̃ = 1) and returns the time of that event, t̃ = tΩ, and the
+attitude there (:attr:`tetherlib.DeploymentMap.duration`, ``end_pitch_deg``, ...).  This
+module turns them into mission units (orbits, minutes) and picks example runs whose
+time histories the book shows.  Everything here returns data; the figures are drawn in
+the chapter (``book/12_duration.ipynb``).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.stepper import FULL, STOPPED
+from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, DeploymentMap, deployment_map
+from ..parameters import orbital_rate
+from ..trajectory import Trajectory, trajectory
+from .paper import TABLE_1, Configuration
+
+
+def orbits(duration):
+    """Nondimensional time t̃ = tΩ → orbits (t̃ / 2π): one orbit is t̃ = 2π."""
+    return np.asarray(duration, dtype=float) / (2.0 * math.pi)
+
+
+def minutes(duration, altitude_m):
+    """Nondimensional time t̃ = tΩ → minutes at the circular orbit of altitude ``altitude_m`` (t = t̃/Ω)."""
+    return np.asarray(duration, dtype=float) / orbital_rate(altitude_m) / 60.0
+
+
+def orbital_period_min(altitude_m):
+    """Period 2π/Ω of the circular orbit at ``altitude_m``, minutes."""
+    return 2.0 * math.pi / orbital_rate(altitude_m) / 60.0
+
+
+def distinct_missions(configurations=TABLE_1):
+    """The configurations of Table 1 without its repeated row (Fig. 10 = Fig. 7), in the paper's order."""
+    seen, distinct = set(), []
+    for configuration in configurations:
+        key = tuple(np.round(configuration.nondimensional, 12))
+        if key not in seen:
+            seen.add(key)
+            distinct.append(configuration)
+    return distinct
+
+
+@dataclass(frozen=True)
+class MissionEnd:
+    """One mission's deployment map with its durations in mission units.
+
+    Attributes
+    ----------
+    configuration : Configuration
+        The Table 1 row.
+    map : DeploymentMap
+        Final length, outcome, duration t̃ and end attitude per IP.
+    period_min : float
+        Orbital period at the mission's altitude, minutes.
+    duration_orbits, duration_min : ndarray
+        Time to the terminal event per IP, in orbits and in minutes.
+    """
+
+    configuration: Configuration
+    map: DeploymentMap
+    period_min: float
+    duration_orbits: np.ndarray
+    duration_min: np.ndarray
+
+    def _of(self, values, outcome):
+        chosen = values[self.map.outcome == outcome]
+        return chosen if chosen.size else np.array([np.nan])
+
+    def minutes_range(self, outcome):
+        """(shortest, median, longest) duration in minutes of the IPs with this outcome (NaN if none)."""
+        chosen = self._of(self.duration_min, outcome)
+        return float(np.min(chosen)), float(np.median(chosen)), float(np.max(chosen))
+
+    @property
+    def stopped_minutes(self):
+        return self.minutes_range(STOPPED)
+
+    @property
+    def full_minutes(self):
+        return self.minutes_range(FULL)
+
+    def largest_rate(self, outcome):
+        """Largest |θ′| and |φ′| at the end (rad per unit t̃, i.e. per orbital radian) over IPs with this outcome."""
+        pitch = self._of(np.abs(self.map.end_pitch_rate), outcome)
+        roll = self._of(np.abs(self.map.end_roll_rate), outcome)
+        return float(np.nanmax(pitch)) if np.any(np.isfinite(pitch)) else math.nan, float(np.nanmax(roll))
+
+
+def mission_end(configuration, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """Deployment map of one configuration with its durations in orbits and minutes."""
+    result = deployment_map(*configuration.nondimensional, step_deg, rtol, atol)
+    return MissionEnd(configuration=configuration, map=result,
+                      period_min=orbital_period_min(configuration.altitude_m),
+                      duration_orbits=orbits(result.duration),
+                      duration_min=minutes(result.duration, configuration.altitude_m))
+
+
+def mission_ends(configurations=None, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """:func:`mission_end` for each configuration (default: the distinct rows of Table 1)."""
+    configurations = distinct_missions() if configurations is None else configurations
+    return [mission_end(c, step_deg, rtol, atol) for c in configurations]
+
+
+@dataclass(frozen=True)
+class ExampleRun:
+    """A single deployment shown as a time history: its IP, its outcome and the history itself."""
+
+    pitch_deg: float
+    roll_deg: float
+    history: Trajectory
+    minutes: np.ndarray
+    """The history's time axis in minutes."""
+
+
+def example_runs(mission, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, max_step=0.02):
+    """A stopped and a fully deployed run of one mission, where its map has them.
+
+    The stopped run starts from the IP that deploys least (the map's worst); the full run
+    from the fully deploying IP nearest to the local vertical (θ₀, φ₀) = (0°, 0°), ties
+    broken towards positive θ₀.  Returns ``{"stopped": ExampleRun | None, "full": ...}``.
+    """
+    result = mission.map
+    lp0, tension = result.lp0, result.tension
+    pitch, roll = np.meshgrid(result.pitch_deg, result.roll_deg, indexing="ij")
+    picks = {}
+    stopped = result.outcome == STOPPED
+    if stopped.any():
+        picks["stopped"] = result.worst[:2]
+    full = result.outcome == FULL
+    if full.any():
+        distance = np.where(full, np.hypot(pitch, roll) - 1e-6 * pitch, np.inf)
+        i, j = np.unravel_index(np.argmin(distance), distance.shape)
+        picks["full"] = float(result.pitch_deg[i]), float(result.roll_deg[j])
+    runs = {"stopped": None, "full": None}
+    for kind, (p, r) in picks.items():
+        history = trajectory(lp0, tension, p, r, rtol, atol, max_step=max_step)
+        runs[kind] = ExampleRun(pitch_deg=p, roll_deg=r, history=history,
+                                minutes=minutes(history.time, mission.configuration.altitude_m))
+    return runs
