@@ -63,12 +63,27 @@ def test_example_runs_end_where_the_map_says(mission):
         assert run.history.final_length == pytest.approx(mission.map.final_length[i, j], rel=1e-6)
         end_roll = math.degrees(run.history.roll[-1])
         assert end_roll == pytest.approx(mission.map.end_roll_deg[i, j], abs=1e-4)
-    # The stopped example is the map's worst IP; the full one the nearest full IP to (0°, 0°).
-    assert runs["stopped"].history.final_length == pytest.approx(np.min(mission.map.final_length), rel=1e-6)
+    # The full example is the nearest full IP to (0°, 0°); the stopped one the nearest stopped IP in its row.
     full = mission.map.outcome == tetherlib.FULL
     pitch, roll = np.meshgrid(mission.map.pitch_deg, mission.map.roll_deg, indexing="ij")
     assert math.hypot(runs["full"].pitch_deg, runs["full"].roll_deg) == pytest.approx(
         np.min(np.hypot(pitch, roll)[full]))
+    row = pitch == runs["full"].pitch_deg
+    stopped = (mission.map.outcome == tetherlib.STOPPED) & row
+    assert runs["stopped"].pitch_deg == runs["full"].pitch_deg
+    assert abs(runs["stopped"].roll_deg - runs["full"].roll_deg) == np.min(np.abs(roll - runs["full"].roll_deg)[stopped])
+
+
+def test_in_plane_libration_amplitude_matches_integration():
+    """θ'' = −3 sin θ cos θ (Eq. 5 at fixed length, φ = 0) integrated by SciPy reaches the predicted θ_max."""
+    from scipy.integrate import solve_ivp
+
+    for pitch_deg, rate in ((-40.0, -0.9), (10.0, 1.2), (0.0, -0.5)):
+        run = solve_ivp(lambda t, y: [y[1], -3 * math.sin(y[0]) * math.cos(y[0])], (0, 12),
+                        [math.radians(pitch_deg), rate], rtol=1e-11, atol=1e-12, max_step=0.01)
+        assert duration.in_plane_libration_deg(pitch_deg, rate) == pytest.approx(
+            math.degrees(np.max(np.abs(run.y[0]))), abs=1e-3)
+    assert np.isnan(duration.in_plane_libration_deg(0.0, 1.8))   # θ'² > 3: over the top
 
 
 def test_missions_without_one_outcome_have_no_example_of_it():

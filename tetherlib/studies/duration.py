@@ -119,27 +119,50 @@ class ExampleRun:
 
 
 def example_runs(mission, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, max_step=0.02):
-    """A stopped and a fully deployed run of one mission, where its map has them.
+    """A fully deployed and a stopped run of one mission, where its map has them.
 
-    The stopped run starts from the IP that deploys least (the map's worst); the full run
-    from the fully deploying IP nearest to the local vertical (θ₀, φ₀) = (0°, 0°), ties
-    broken towards positive θ₀.  Returns ``{"stopped": ExampleRun | None, "full": ...}``.
+    The full run starts from the fully deploying IP nearest to the local vertical
+    (θ₀, φ₀) = (0°, 0°); the stopped run from the stopped IP nearest to it, at the same
+    θ₀ where that row has one (so the two differ in roll only).  Without full IPs the
+    stopped run starts from the stopped IP nearest to (0°, 0°).  Ties go to positive angles.
+    Returns ``{"stopped": ExampleRun | None, "full": ExampleRun | None}``.
     """
     result = mission.map
-    lp0, tension = result.lp0, result.tension
     pitch, roll = np.meshgrid(result.pitch_deg, result.roll_deg, indexing="ij")
-    picks = {}
-    stopped = result.outcome == STOPPED
-    if stopped.any():
-        picks["stopped"] = result.worst[:2]
-    full = result.outcome == FULL
-    if full.any():
-        distance = np.where(full, np.hypot(pitch, roll) - 1e-6 * pitch, np.inf)
+
+    def nearest(chosen, pitch_deg, roll_deg, row_weight):
+        distance = np.where(chosen, row_weight * np.abs(pitch - pitch_deg) + np.abs(roll - roll_deg)
+                            - 1e-6 * (pitch + 1e-3 * roll), np.inf)
+        if not np.isfinite(distance).any():
+            return None
         i, j = np.unravel_index(np.argmin(distance), distance.shape)
-        picks["full"] = float(result.pitch_deg[i]), float(result.roll_deg[j])
-    runs = {"stopped": None, "full": None}
-    for kind, (p, r) in picks.items():
-        history = trajectory(lp0, tension, p, r, rtol, atol, max_step=max_step)
-        runs[kind] = ExampleRun(pitch_deg=p, roll_deg=r, history=history,
+        return float(result.pitch_deg[i]), float(result.roll_deg[j])
+
+    full_ip = nearest(result.outcome == FULL, 0.0, 0.0, 1.0)
+    if full_ip is None:
+        stopped_ip = nearest(result.outcome == STOPPED, 0.0, 0.0, 1.0)
+    else:
+        stopped_ip = nearest(result.outcome == STOPPED, *full_ip, 1e3)
+    runs = {}
+    for kind, ip in (("stopped", stopped_ip), ("full", full_ip)):
+        if ip is None:
+            runs[kind] = None
+            continue
+        history = trajectory(result.lp0, result.tension, *ip, rtol, atol, max_step=max_step)
+        runs[kind] = ExampleRun(pitch_deg=ip[0], roll_deg=ip[1], history=history,
                                 minutes=minutes(history.time, mission.configuration.altitude_m))
     return runs
+
+
+def in_plane_libration_deg(pitch_deg, pitch_rate):
+    """Amplitude of the in-plane libration if the tether were held at fixed length from this state, degrees.
+
+    At fixed length in the orbital plane (φ = 0, L̃′ = 0) Eq. (5) reduces to
+    θ'' = −3 sin θ cos θ, whose first integral θ′²/2 + (3/2) sin²θ is conserved, so the
+    largest pitch reached is θ_max = arcsin √(sin²θ + θ′²/3).  NaN where that exceeds 1:
+    the tether goes over the top and tumbles.
+    """
+    pitch = np.radians(np.asarray(pitch_deg, dtype=float))
+    level = np.sin(pitch) ** 2 + np.asarray(pitch_rate, dtype=float) ** 2 / 3.0
+    with np.errstate(invalid="ignore"):
+        return np.where(level <= 1.0, np.degrees(np.arcsin(np.sqrt(np.minimum(level, 1.0)))), np.nan)
