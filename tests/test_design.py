@@ -128,6 +128,22 @@ def test_unreachable_mission():
     assert report.largest_margin.margin < 0 and report.largest_margin.pfd < 100.0
     assert report.full_fraction == 0.0
     assert "NOT reachable" in report.summary()
+    assert "**not** reachable" in report.summary_markdown()
+
+
+def test_reports_fit_a_page_and_carry_the_reports_numbers():
+    """The text report's lines fit 100 columns; the Markdown table shows each reported design's numbers."""
+    report = case_b(margin=0.1, verify=False)
+    assert max(len(line) for line in report.summary().splitlines()) <= 100
+    markdown = report.summary_markdown()
+    table = [line for line in markdown.splitlines() if line.startswith("| ")]
+    assert len(table) == 1 + 1 + (report.highest_tension is not None)   # header and one row per design
+    largest = report.largest_margin
+    row = next(line for line in table if line.startswith("| largest margin"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert float(cells[1]) == pytest.approx(1e3 * largest.tension_N, abs=0.05)
+    assert float(cells[2]) == pytest.approx(largest.speed_mps, rel=1e-3)
+    assert cells[5] == f"{100 * largest.margin:.1f} %"
 
 
 def test_fixed_values_are_degenerate_ranges():

@@ -436,6 +436,10 @@ class DesignReport:
         """A designer-readable report (several lines of text)."""
         return format_report(self.to_dict())
 
+    def summary_markdown(self):
+        """The report as Markdown: prose and a table of the designs."""
+        return format_report_markdown(self.to_dict())
+
 
 def _fraction_above(needed, low, high):
     """Share of [low, high] above each ``needed`` value (an indicator when low == high)."""
@@ -563,29 +567,28 @@ def _percent(value):
 
 def _design_lines(name, point):
     bodies = point["body_masses_kg"]
-    masses = f" (end bodies {bodies[0]:.4g} kg and {bodies[1]:.4g} kg)" if bodies else ""
-    lines = [f"{name}: friction {point['tension_mN']:.1f} mN, separation speed {point['speed_mps']:.3g} m/s, "
-             f"effective mass {point['mass_kg']:.4g} kg{masses}"]
-    pair = f"    (L'0, T0) = ({point['lp0']:.4g}, {point['tension']:.4g}); "
+    lines = [f"{name}: friction {point['tension_mN']:.1f} mN, separation speed {point['speed_mps']:.3g} m/s,",
+             f"    effective mass {point['mass_kg']:.4g} kg"
+             + (f" (end bodies {bodies[0]:.4g} kg and {bodies[1]:.4g} kg)" if bodies else "")]
+    lines.append(f"    (L'0, T0) = ({point['lp0']:.4g}, {point['tension']:.4g})")
     if point["margin"] >= 0.001:
-        lines.append(pair + f"margin {_percent(point['margin'])}: deploys fully even with "
+        lines.append(f"    margin {_percent(point['margin'])}: deploys fully even with "
                      f"{_percent(point['margin'])} less speed and {_percent(point['margin'])} more friction")
     elif point["margin"] >= 0:
-        lines.append(pair + f"deploys fully with no margin to spare (margin {100 * point['margin']:.2g} %)")
+        lines.append(f"    deploys fully with no margin to spare (margin {100 * point['margin']:.2g} %)")
     else:
-        lines.append(pair + f"does not deploy fully from every attitude (margin {_percent(point['margin'])})")
+        lines.append(f"    does not deploy fully from every attitude (margin {_percent(point['margin'])})")
     if not math.isnan(point["pfd"]):
-        check = f"    deployment map: PFD {point['pfd']:.2f} %, AD {point['ad']:.2f} %"
+        lines.append(f"    deployment map: PFD {point['pfd']:.2f} %, AD {point['ad']:.2f} %")
         if point["required_margin"] > 0:
             required = _percent(point["required_margin"])
-            check += (f"; with {required} less speed and {required} more friction: PFD {point['worst_pfd']:.2f} %, "
-                      f"AD {point['worst_ad']:.2f} %")
-        lines.append(check)
+            lines.append(f"    with {required} less speed and {required} more friction: PFD {point['worst_pfd']:.2f} %, "
+                         f"AD {point['worst_ad']:.2f} %")
     return lines
 
 
 def format_report(report):
-    """Text for a :meth:`DesignReport.to_dict` dictionary (what ``tetherlib design`` prints)."""
+    """Text for a :meth:`DesignReport.to_dict` dictionary (what ``tetherlib design`` prints; lines ≤ 100 characters)."""
     r = report["ranges"]
     margin = report["required_margin"]
     with_margin = f" with a {_percent(margin)} margin" if margin else ""
@@ -593,19 +596,19 @@ def format_report(report):
         f"mission: altitude {report['mission']['altitude_km']:g} km, "
         f"tether length {report['mission']['length_km']:g} km",
         f"design ranges: friction {r['tension_mN'][0]:g} to {r['tension_mN'][1]:g} mN, "
-        f"separation speed {r['speed_mps'][0]:g} to {r['speed_mps'][1]:g} m/s, "
-        f"effective mass {r['mass_kg'][0]:.4g} to {r['mass_kg'][1]:.4g} kg ({r['mass_description']})",
+        f"separation speed {r['speed_mps'][0]:g} to {r['speed_mps'][1]:g} m/s,",
+        f"    effective mass {r['mass_kg'][0]:.4g} to {r['mass_kg'][1]:.4g} kg ({r['mass_description']})",
         f"nondimensional box (Eq. 7): L'0 in [{r['lp0'][0]:.4g}, {r['lp0'][1]:.4g}], "
         f"T0 in [{r['tension'][0]:.4g}, {r['tension'][1]:.4g}]",
-        "rule: every initial attitude deploys fully iff L'0 >= sqrt(1 + 2 T0) "
-        "(the attitudes along the orbit normal are the hardest)",
+        "rule: every initial attitude deploys fully iff L'0 >= sqrt(1 + 2 T0)",
+        "    (the attitudes along the orbit normal are the hardest)",
     ]
     if not report["reachable"]:
         lines.append("full deployment is NOT reachable within these ranges")
     else:
         lines.append("full deployment is reachable: at the largest effective mass, "
-                     f"{_percent(report['full_fraction'])} of the friction x speed ranges deploys fully"
-                     + (f", {_percent(report['feasible_fraction'])}{with_margin}" if margin else ""))
+                     f"{_percent(report['full_fraction'])} of the friction x speed ranges")
+        lines.append("    deploys fully" + (f", {_percent(report['feasible_fraction'])}{with_margin}" if margin else ""))
         if not report["meets_margin"]:
             lines.append(f"no design within the ranges keeps the required {_percent(margin)} margin")
     lines += _design_lines("largest margin", report["largest_margin"])
@@ -615,10 +618,54 @@ def format_report(report):
         if report["tension_limit_mN"] >= r["tension_mN"][1]:
             lines.append(f"    (the whole friction range qualifies: the limit is {report['tension_limit_mN']:.1f} mN)")
     lines.append(f"the highest friction, {r['tension_mN'][1]:g} mN, needs a separation speed of at least "
-                 f"{report['speed_needed_mps']:.3g} m/s at the largest effective mass" + with_margin)
+                 f"{report['speed_needed_mps']:.3g} m/s")
+    lines.append("    at the largest effective mass" + with_margin)
     if report["verified"] is None:
         lines.append("designs not checked with deployment maps (verify=False)")
     elif report["reachable"]:
         lines.append("every reported design that should deploy fully does so in its deployment maps"
                      if report["verified"] else "WARNING: a reported design failed its deployment-map check")
     return "\n".join(lines)
+
+
+def format_report_markdown(report):
+    """The same report as :func:`format_report`, as Markdown prose and a table of the designs (for the book)."""
+    r = report["ranges"]
+    margin = report["required_margin"]
+    text = [f"Mission: altitude {report['mission']['altitude_km']:g} km, tether length "
+            f"{report['mission']['length_km']:g} km; design ranges: friction {r['tension_mN'][0]:g}–"
+            f"{r['tension_mN'][1]:g} mN, separation speed {r['speed_mps'][0]:g}–{r['speed_mps'][1]:g} m/s, "
+            f"effective mass {r['mass_kg'][0]:.4g}–{r['mass_kg'][1]:.4g} kg ({r['mass_description']}), that is "
+            f"$\\tilde L'_0 \\in$ [{r['lp0'][0]:.4g}, {r['lp0'][1]:.4g}] and $\\tilde T_0 \\in$ "
+            f"[{r['tension'][0]:.4g}, {r['tension'][1]:.4g}] (Eq. 7)."]
+    if not report["reachable"]:
+        text.append("Full deployment is **not** reachable within these ranges.")
+    else:
+        share = (f"{_percent(report['full_fraction'])} of the friction × speed ranges deploys fully"
+                 + (f", {_percent(report['feasible_fraction'])} with a {_percent(margin)} margin" if margin else ""))
+        text.append(f"Full deployment is reachable: at the largest effective mass {share}."
+                    + ("" if report["meets_margin"] or not margin
+                       else f" No design within the ranges keeps the required {_percent(margin)} margin."))
+    text.append(f"The highest friction, {r['tension_mN'][1]:g} mN, needs a separation speed of at least "
+                f"{report['speed_needed_mps']:.3g} m/s at the largest effective mass"
+                + (f" with a {_percent(margin)} margin." if margin else "."))
+    designs = [("largest margin", report["largest_margin"])]
+    if report["highest_tension"] is not None:
+        designs.append((f"highest friction, {_percent(margin)} margin" if margin
+                        else "highest friction, no margin", report["highest_tension"]))
+    header = ["design", "$T_0$ (mN)", "$\\dot L_0$ (m/s)", "$\\bar m$ (kg)", "$(\\tilde L'_0, \\tilde T_0)$",
+              "margin", "PFD / AD (%)"]
+    if margin:
+        header.append(f"at −{_percent(margin)} speed, +{_percent(margin)} friction: PFD / AD (%)")
+    rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name, point in designs:
+        cells = [name, f"{point['tension_mN']:.1f}", f"{point['speed_mps']:.3g}", f"{point['mass_kg']:.4g}",
+                 f"({point['lp0']:.4g}, {point['tension']:.4g})", _percent(point["margin"]),
+                 "—" if math.isnan(point["pfd"]) else f"{point['pfd']:.2f} / {point['ad']:.2f}"]
+        if margin:
+            cells.append("—" if math.isnan(point["worst_pfd"]) else f"{point['worst_pfd']:.2f} / {point['worst_ad']:.2f}")
+        rows.append("| " + " | ".join(cells) + " |")
+    if report["verified"] is not None and report["reachable"]:
+        text.append("Every reported design that should deploy fully does so in its deployment maps."
+                    if report["verified"] else "**A reported design failed its deployment-map check.**")
+    return " ".join(text) + "\n\n" + "\n".join(rows)
