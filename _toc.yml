@@ -17,6 +17,7 @@ parts:
       - file: book/08_friction
       - file: book/09_design
       - file: book/10_dispersion
+      - file: book/12_duration
   - caption: Reference
     chapters:
       - file: book/figure_index

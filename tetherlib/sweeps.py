@@ -18,9 +18,21 @@ from ._validation import check_array, check_number
 from .core.constants import INITIAL_LENGTH
 from .core.grid import reduce_grid
 from .core.stepper import FAILED, FULL
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, integrate_reduced
+from .maps import (
+    DEFAULT_ATOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    attitude_grid,
+    check_engine,
+    check_gravity,
+    check_options,
+    fold_holds,
+    integrate_reduced,
+)
 
 TRAJECTORIES_PER_CHUNK = 60_000
+CUDA_TRAJECTORIES_PER_CHUNK = 4_000_000
+"""Trajectories per kernel launch with ``engine="cuda"`` (a GPU needs ~10⁶ threads in flight)."""
 
 
 @dataclass(frozen=True)
@@ -118,7 +130,8 @@ def log_values(low, high, count):
 
 def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-          formulation="cartesian", keep_maps=False, progress=True, cache=True):
+          formulation="cartesian", keep_maps=False, progress=True, cache=True, gravity="linear",
+          length_ratio=None, mass_fraction=None, engine="cpu"):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -127,7 +140,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         L̃′₀ values (> 0), the columns of the result.
     tension_values : array_like
         T̃₀ values (≥ 0), the rows of the result.
-    step_deg, rtol, atol, drag, initial_length, max_steps, formulation
+    step_deg, rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction
         As for :func:`tetherlib.deployment_map`.
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
@@ -136,6 +149,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         switches bars off (:func:`show_progress`).
     cache : bool
         Read/write the on-disk cache (:mod:`tetherlib.cache`).
+    engine : {"cpu", "cuda"}
+        As for :func:`tetherlib.deployment_map` (``"cuda"`` is recorded in ``settings`` and the cache key).
 
     Returns
     -------
@@ -145,9 +160,15 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
+    engine = check_engine(engine)
     angles = attitude_grid(step_deg)
     settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
                     initial_length=initial_length, formulation=formulation, max_steps=max_steps)
+    if gravity != "linear":  # the linear key is unchanged, so existing caches stay valid
+        settings.update(gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction)
+    if engine != "cpu":  # equal to rounding, not bit for bit: its own key (the CPU key is unchanged)
+        settings.update(engine=engine)
     key = disk_cache.cache_key("sweep", lp0=lp0_values, tension=tension_values, keep_maps=bool(keep_maps),
                                **settings)
     if cache:
@@ -155,7 +176,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         if stored is not None:
             return Sweep.from_arrays(stored)
 
-    reduced = reduce_grid(angles, angles)
+    reduced = reduce_grid(angles, angles, fold=fold_holds(length_ratio, mass_fraction))
     tension_grid, lp0_grid = np.meshgrid(tension_values, lp0_values, indexing="ij")
     lp0_flat, tension_flat = lp0_grid.ravel(), tension_grid.ravel()
     n_sets, n_tasks = lp0_flat.size, reduced.weight.size
@@ -166,14 +187,15 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     failed = np.empty(n_sets, dtype=np.int64)
     mean_steps = np.empty(n_sets)
     maps = np.empty((n_sets,) + reduced.source.shape) if keep_maps else None
-    chunk = max(1, TRAJECTORIES_PER_CHUNK // n_tasks)
+    chunk = max(1, (CUDA_TRAJECTORIES_PER_CHUNK if engine == "cuda" else TRAJECTORIES_PER_CHUNK) // n_tasks)
     with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", disable=not show_progress(progress)) as bar:
         for start in range(0, n_sets, chunk):
             part = slice(start, min(start + chunk, n_sets))
             lp0_part = lp0_flat[part]
             final, outcome, steps = integrate_reduced(
                 lp0_part, tension_flat[part], np.full(lp0_part.size, drag), reduced,
-                initial_length, rtol, atol, max_steps, cartesian)[:3]
+                initial_length, rtol, atol, max_steps, cartesian, 0, length_ratio, mass_fraction,
+                engine=engine)[:3]
             failed_here = (outcome == FAILED) @ reduced.weight
             average[part] = np.where(failed_here > 0, np.nan, 100.0 * (np.nan_to_num(final) @ weight) / total)
             full[part] = np.where(failed_here > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total)
