@@ -22,9 +22,9 @@ DEPLOYMENT_LABELS = ("[0, 10)", "[10, 25)", "[25, 50)", "[50, 75)", "[75, 100)",
 PFD_LABELS = ("0", "(0, 25)", "[25, 50)", "[50, 75)", "[75, 100)", "100")
 PAPER_GRAYS = ListedColormap([str(level) for level in np.linspace(0.0, 1.0, 6)], name="paper_grays")
 PERCEPTUAL = "viridis"
-#: Width of a figure that fills the book's content column (about 750 px at 1280 px) at 100 dpi, inches:
-#: figures drawn this wide show their text at the size it is set in (≥ 8 pt).
-COLUMN_WIDTH_IN = 7.5
+#: Width of a figure that fills the book's content column (about 690 px on a 1280 px page) at 100 dpi,
+#: inches: figures drawn this wide are shown unscaled, so their text keeps the size it is set in (≥ 8 pt).
+COLUMN_WIDTH_IN = 6.9
 #: The book's figure style: text sizes that stay ≥ 8 pt at ``COLUMN_WIDTH_IN``.
 BOOK_STYLE = {"figure.dpi": 100, "font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9,
               "xtick.labelsize": 8, "ytick.labelsize": 8, "legend.fontsize": 8, "figure.titlesize": 10}
