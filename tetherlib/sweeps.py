@@ -1,9 +1,16 @@
 """Sweeps over (L̃′₀, T̃₀): AD and PFD grids as in Figs. 12–15.
 
-Every (L̃′₀, T̃₀) pair runs the whole IP grid; all trajectories of a chunk of
-pairs go to one parallel kernel call, and the chunks drive a tqdm progress bar.
-Results are cached on disk (:mod:`tetherlib.cache`) keyed by every input and the
-library version.
+Every (L̃′₀, T̃₀) pair runs the whole IP grid.  The pairs, in row order, are cut
+into chunks of a fixed number of pairs; a chunk is one task: all its
+trajectories go to one parallel kernel call (:func:`compute_chunk`), in this
+process or on a Dask cluster (:mod:`tetherlib.distributed`).  Each finished
+chunk is written to the on-disk cache (:mod:`tetherlib.cache`) as soon as it
+is done, keyed by its own pairs, the settings, the library version and the
+kernel sources, so a sweep stopped at any moment (``kill -9`` included)
+resumes: the same call again computes only the chunks that are missing.  The
+chunks drive a tqdm progress bar.  A pair's results depend only on the pair
+and the settings, and a chunk's on its pairs, so the result is bit for bit the
+same whichever process computed which chunk.
 """
 
 import math
@@ -13,13 +20,17 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from . import cache as disk_cache
-from ._validation import check_array, check_number
+from ._validation import check_array, check_number, check_whole
 from .core.constants import INITIAL_LENGTH
-from .core.grid import reduce_grid
+from .core.grid import attitude_angles, reduce_grid
 from .core.stepper import FAILED, FULL
+from .distributed import check_scheduler, run_tasks
 from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, integrate_reduced
 
 TRAJECTORIES_PER_CHUNK = 60_000
+"""Default chunk size: this many distinct trajectories per task (about 0.1–1 s of work)."""
+CHUNK_ARRAYS = ("average_deployment", "full_deployment", "failed_count", "mean_steps")
+"""What :func:`compute_chunk` returns for every pair (and ``final_length`` with the maps)."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +54,10 @@ class Sweep:
     pitch_deg, roll_deg : ndarray
         The IP grid axes.
     settings : dict
-        step_deg, rtol, atol, drag, initial_length, formulation.
+        step_deg, rtol, atol, drag, initial_length, formulation, max_steps.
+    chunks_computed, chunks_reused : int
+        How many chunks this call computed and how many it read from the cache
+        (not saved with the sweep).
     """
 
     lp0: np.ndarray
@@ -56,6 +70,8 @@ class Sweep:
     pitch_deg: np.ndarray
     roll_deg: np.ndarray
     settings: dict
+    chunks_computed: int = 0
+    chunks_reused: int = 0
 
     def to_arrays(self):
         """The sweep as a flat dict of arrays (settings prefixed ``setting_``)."""
@@ -106,7 +122,8 @@ def log_values(low, high, count):
 
 def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-          formulation="cartesian", keep_maps=False, progress=True, cache=True):
+          formulation="cartesian", keep_maps=False, progress=True, cache=True, scheduler=None,
+          chunk_pairs=None):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -120,62 +137,120 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
     progress : bool
-        Show a tqdm progress bar.
+        Show a tqdm progress bar over the chunks.
     cache : bool
-        Read/write the on-disk cache (:mod:`tetherlib.cache`).
+        Read/write every chunk in the on-disk cache (:mod:`tetherlib.cache`): a call
+        that was stopped resumes where it stopped.
+    scheduler : None, str or distributed.Client
+        Where the chunks run: None, in this process (numba's threads); ``"local:N"``, a
+        Dask cluster of N worker processes on this machine, started for this call;
+        ``"tcp://host:port"``, the Dask scheduler at that address; or a
+        ``distributed.Client``.  See :mod:`tetherlib.distributed`.
+    chunk_pairs : int, optional
+        (L̃′₀, T̃₀) pairs per chunk, the unit of work, caching and progress (default:
+        :data:`TRAJECTORIES_PER_CHUNK` distinct trajectories a chunk).
 
     Returns
     -------
     Sweep
+        Bit for bit the same for every ``scheduler`` and whether chunks came from the cache.
     """
     lp0_values = check_array("lp0_values", lp0_values, 0.0, math.inf, low_open=True, high_open=True)
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
-    rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
+    rtol, atol, initial_length, max_steps, drag, _ = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
     angles = attitude_grid(step_deg)
+    check_scheduler(scheduler)
     settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
                     initial_length=initial_length, formulation=formulation, max_steps=max_steps)
-    key = disk_cache.cache_key("sweep", lp0=lp0_values, tension=tension_values, keep_maps=bool(keep_maps),
-                               **settings)
-    if cache:
-        stored = disk_cache.load(key)
-        if stored is not None:
-            return Sweep.from_arrays(stored)
+    map_shape = (angles.size, angles.size)
+    if chunk_pairs is None:
+        chunk_pairs = max(1, TRAJECTORIES_PER_CHUNK // reduce_grid(angles, angles).weight.size)
+    chunk_pairs = check_whole("chunk_pairs", chunk_pairs, 1, 10**9)
 
-    reduced = reduce_grid(angles, angles)
     tension_grid, lp0_grid = np.meshgrid(tension_values, lp0_values, indexing="ij")
     lp0_flat, tension_flat = lp0_grid.ravel(), tension_grid.ravel()
-    n_sets, n_tasks = lp0_flat.size, reduced.weight.size
-    weight = reduced.weight  # whole numbers: full maps give exactly 100 %
-    total = reduced.weight.sum()
-    average = np.empty(n_sets)
-    full = np.empty(n_sets)
-    failed = np.empty(n_sets, dtype=np.int64)
-    mean_steps = np.empty(n_sets)
-    maps = np.empty((n_sets,) + reduced.source.shape) if keep_maps else None
-    chunk = max(1, TRAJECTORIES_PER_CHUNK // n_tasks)
-    with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", disable=not progress) as bar:
-        for start in range(0, n_sets, chunk):
-            part = slice(start, min(start + chunk, n_sets))
-            lp0_part = lp0_flat[part]
-            final, outcome, steps = integrate_reduced(
-                lp0_part, tension_flat[part], np.full(lp0_part.size, drag), reduced,
-                initial_length, rtol, atol, max_steps, cartesian)[:3]
-            failed_here = (outcome == FAILED) @ reduced.weight
-            average[part] = np.where(failed_here > 0, np.nan, 100.0 * (np.nan_to_num(final) @ weight) / total)
-            full[part] = np.where(failed_here > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total)
-            failed[part] = failed_here
-            mean_steps[part] = steps @ weight / total
-            if keep_maps:
-                maps[part] = final[:, reduced.source]
-            bar.update(lp0_part.size)
+    chunks = [(lp0_flat[start:start + chunk_pairs], tension_flat[start:start + chunk_pairs])
+              for start in range(0, lp0_flat.size, chunk_pairs)]
+    results, computed = _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progress)
+
+    def gather(name):
+        return np.concatenate([part[name] for part in results])
+
     shape = tension_grid.shape
-    result = Sweep(
-        lp0=lp0_values, tension=tension_values, average_deployment=average.reshape(shape),
-        full_deployment=full.reshape(shape), failed_count=failed.reshape(shape),
-        mean_steps=mean_steps.reshape(shape),
-        final_length=None if maps is None else maps.reshape(shape + reduced.source.shape),
-        pitch_deg=angles, roll_deg=angles, settings=settings)
-    if cache:
-        disk_cache.store(key, **result.to_arrays())
-    return result
+    return Sweep(
+        lp0=lp0_values, tension=tension_values, average_deployment=gather("average_deployment").reshape(shape),
+        full_deployment=gather("full_deployment").reshape(shape), failed_count=gather("failed_count").reshape(shape),
+        mean_steps=gather("mean_steps").reshape(shape),
+        final_length=gather("final_length").reshape(shape + map_shape) if keep_maps else None,
+        pitch_deg=angles, roll_deg=angles, settings=settings,
+        chunks_computed=computed, chunks_reused=len(chunks) - computed)
+
+
+def compute_chunk(lp0, tension, settings, keep_maps=False):
+    """AD, PFD, failed trajectories and mean steps of the pairs ``(lp0[i], tension[i])``: one task of a sweep.
+
+    Parameters
+    ----------
+    lp0, tension : ndarray
+        Equal-length arrays of L̃′₀ and T̃₀ (validated by :func:`sweep`).
+    settings : dict
+        As :attr:`Sweep.settings` (validated).
+    keep_maps : bool
+        Also return the maps (``final_length``, shape ``(n, n_pitch, n_roll)``).
+
+    Returns
+    -------
+    dict of ndarray
+        ``average_deployment``, ``full_deployment`` (%, NaN where a trajectory failed),
+        ``failed_count``, ``mean_steps``, one entry per pair.  Runs in Dask workers too.
+    """
+    angles = attitude_angles(settings["step_deg"])
+    reduced = reduce_grid(angles, angles)
+    final, outcome, steps = integrate_reduced(
+        lp0, tension, np.full(lp0.size, settings["drag"]), reduced, settings["initial_length"],
+        settings["rtol"], settings["atol"], settings["max_steps"], settings["formulation"] == "cartesian")[:3]
+    weight = reduced.weight  # whole numbers: full maps give exactly 100 %
+    total = weight.sum()
+    failed = (outcome == FAILED) @ weight
+    # A row-wise sum, not a BLAS product: the same bits whatever the process and its threads.
+    deployed = np.sum(np.nan_to_num(final) * weight, axis=1)
+    arrays = dict(average_deployment=np.where(failed > 0, np.nan, 100.0 * deployed / total),
+                  full_deployment=np.where(failed > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total),
+                  failed_count=failed, mean_steps=steps @ weight / total)
+    if keep_maps:
+        arrays["final_length"] = final[:, reduced.source]
+    return arrays
+
+
+def _load_chunk(key, count, keep_maps, map_shape):
+    """A chunk's cached arrays, or None (absent, unreadable, or without the maps that are wanted)."""
+    stored = disk_cache.load(key, {name: (count,) for name in CHUNK_ARRAYS})
+    if stored is not None and keep_maps and stored.get("final_length", np.empty(0)).shape != (count,) + map_shape:
+        return None
+    return stored
+
+
+def _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progress):
+    """Every chunk's arrays (from the cache or computed, each stored as it finishes) and how many were computed."""
+    keys = [disk_cache.cache_key("sweep-chunk", lp0=lp0, tension=tension, **settings) for lp0, tension in chunks]
+    results = [_load_chunk(key, lp0.size, keep_maps, map_shape) if cache else None
+               for key, (lp0, _) in zip(keys, chunks)]
+    todo = [i for i, stored in enumerate(results) if stored is None]
+    with tqdm(total=len(chunks), initial=len(chunks) - len(todo), desc="sweep chunks", unit="chunk",
+              disable=not progress) as bar:
+        def finished(j, arrays):
+            i = todo[j]
+            if cache:
+                disk_cache.store(keys[i], **arrays)
+            results[i] = arrays
+            bar.update()
+
+        lp0_parts, tension_parts = [chunks[i][0] for i in todo], [chunks[i][1] for i in todo]
+        if scheduler is None:
+            for j, (lp0, tension) in enumerate(zip(lp0_parts, tension_parts)):
+                finished(j, compute_chunk(lp0, tension, settings, keep_maps))
+        elif todo:
+            run_tasks(scheduler, compute_chunk, (lp0_parts, tension_parts), finished,
+                      names=[f"sweep-chunk-{i}-{keys[i]}" for i in todo], settings=settings, keep_maps=keep_maps)
+    return results, len(todo)
