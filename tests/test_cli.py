@@ -1,6 +1,7 @@
 """The command line, run as a user would: ``python -m tetherlib``."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -88,6 +89,9 @@ def test_sweep_writes_npz(tmp_path):
     (["sweep", "--lp0", "-1:2:3:log", "--tension", "1", "--out", "x.npz"], "--lp0"),
     (["sweep", "--lp0", "1", "--tension", "-1", "--out", "x.npz"], "tension_values"),
     (["sweep", "--lp0", "1", "--tension", "1", "--out", "x.txt", "--step-deg", "45"], "out"),
+    (["sweep", "--lp0", "1", "--tension", "1", "--out", "x.npz", "--chunk-pairs", "0"], "chunk_pairs"),
+    (["sweep", "--lp0", "1", "--tension", "1", "--out", "x.npz", "--scheduler", "local:0"], "local:N"),
+    (["sweep", "--lp0", "1", "--tension", "1", "--out", "x.npz", "--scheduler", "host:8786"], "scheduler"),
     (["frobnicate"], "frobnicate"),
 ])
 def test_bad_input_is_one_line_exit_2(args, name, tmp_path):
@@ -104,3 +108,49 @@ def test_help_speaks_to_a_mission_designer():
     assert out.returncode == 0
     for phrase in ("--altitude-km", "separation speed", "effective mass", "--masses-kg"):
         assert phrase in out.stdout
+
+
+@pytest.mark.parametrize("args", [
+    ["map", "--lp0", "1.8332", "--tension", "2.1891", "--step-deg", "30", "--json"],
+    ["map", "--lp0", "1.8332", "--tension", "2.1891", "--step-deg", "30"],
+])
+def test_closed_output_pipe_ends_quietly(args):
+    # `tetherlib map ... --json | head -c 10`, with the reader gone before anything is written.
+    process = subprocess.Popen([sys.executable, "-m", "tetherlib", *args], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE)
+    process.stdout.close()
+    stderr = process.stderr.read().decode()
+    process.stderr.close()
+    assert process.wait(timeout=300) == 141  # as a tool ended by SIGPIPE
+    assert stderr == ""
+
+
+def test_head_reads_the_start_of_the_json():
+    out = subprocess.run(f"{sys.executable} -m tetherlib map --lp0 1 --tension 1 --step-deg 30 --json | head -c 10",
+                         shell=True, capture_output=True, text=True, timeout=300)
+    assert out.stdout == '{"lp0": 1.'
+    assert "Traceback" not in out.stderr and "Error" not in out.stderr
+
+
+def test_sweep_text_reports_computed_and_reused_chunks(tmp_path):
+    args = ["sweep", "--lp0", "0.5,1,2", "--tension", "1", "--step-deg", "30", "--chunk-pairs", "2",
+            "--out", str(tmp_path / "maps.npz"), "--quiet"]
+    env = dict(os.environ, TETHERLIB_CACHE_DIR=str(tmp_path / "cache"))
+    first = subprocess.run([sys.executable, "-m", "tetherlib", *args], capture_output=True, text=True, env=env)
+    assert "2 chunks computed, 0 reused" in first.stdout, first.stderr
+    second = subprocess.run([sys.executable, "-m", "tetherlib", *args], capture_output=True, text=True, env=env)
+    assert "0 chunks computed, 2 reused" in second.stdout, second.stderr
+
+
+@pytest.mark.slow
+def test_first_run_says_it_compiles_and_later_runs_do_not(tmp_path):
+    # A fresh numba cache is what a first run after installing sees.
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    command = [sys.executable, "-m", "tetherlib", "map", "--lp0", "1", "--tension", "1", "--step-deg", "30", "--json"]
+    cold = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert cold.returncode == 0, cold.stderr
+    assert cold.stderr == "compiling kernels (first run only)\n"
+    assert any((tmp_path / "numba").rglob("*.nbi"))
+    warm = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert warm.returncode == 0 and warm.stderr == ""
+    assert json.loads(warm.stdout) == json.loads(cold.stdout)

@@ -52,6 +52,31 @@ def test_sweep_cache_round_trip(tmp_path, monkeypatch):
     assert not list(tmp_path.glob(".*tmp"))  # no half-written files left
 
 
+def test_stopped_sweep_resumes_with_the_missing_chunks(tmp_path, monkeypatch):
+    monkeypatch.setenv("TETHERLIB_CACHE_DIR", str(tmp_path))
+    lp0, tension = [0.5, 1.0, 2.0, 4.0], [0.3, 1.0, 3.0]
+    complete = tetherlib.sweep(lp0, tension, 30, progress=False, chunk_pairs=1, keep_maps=True)
+    assert (complete.chunks_computed, complete.chunks_reused) == (12, 0)
+    files = sorted(tmp_path.glob("*.npz"))
+    assert len(files) == 12
+    for path in files[::3]:  # as if the run had stopped before these
+        path.unlink()
+    resumed = tetherlib.sweep(lp0, tension, 30, progress=False, chunk_pairs=1, keep_maps=True)
+    assert (resumed.chunks_computed, resumed.chunks_reused) == (4, 8)
+    for name in ("average_deployment", "full_deployment", "failed_count", "mean_steps", "final_length"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(complete, name))
+    # Chunks stored without maps are recomputed when the maps are wanted, and serve sweeps without them.
+    without = tetherlib.sweep([8.0], [1.0], 30, progress=False)
+    assert without.chunks_computed == 1
+    assert tetherlib.sweep([8.0], [1.0], 30, progress=False, keep_maps=True).chunks_computed == 1
+    assert tetherlib.sweep([8.0], [1.0], 30, progress=False).chunks_computed == 0
+
+
+def test_progress_bar_counts_chunks(capsys):
+    tetherlib.sweep([0.5, 1.0, 2.0], [1.0], 30, chunk_pairs=1, cache=False, progress=True)
+    assert "3/3" in capsys.readouterr().err
+
+
 def test_npz_round_trip(tmp_path):
     result = tetherlib.sweep([1.0, 2.0], [0.5, 1.0], 30, progress=False, cache=False)
     path = tmp_path / "maps.npz"

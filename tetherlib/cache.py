@@ -125,12 +125,13 @@ def load(key, shapes=None):
     """
     path = path_of(key)
     try:
-        with np.load(path) as data:
+        with open(path, "rb") as stream, np.load(stream) as data:
             arrays = {name: data[name] for name in data.files}
     except FileNotFoundError:
         return None
     except Exception as error:  # noqa: BLE001 — any unreadable file (BadZipFile, EOFError, ValueError, ...) is a miss
-        discard(key, f"{type(error).__name__}: {error}".rstrip(": "))
+        first_sentence = str(error).split(". ")[0].strip()
+        discard(key, f"{type(error).__name__}: {first_sentence}" if first_sentence else type(error).__name__)
         return None
     for name, shape in (shapes or {}).items():
         if name not in arrays or (shape is not None and arrays[name].shape != tuple(shape)):

@@ -1,9 +1,12 @@
 """Command line: ``tetherlib map | predict | sweep | design`` (also ``python -m tetherlib``)."""
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -31,6 +34,7 @@ examples:
   tetherlib predict --altitude-km 1200 --length-km 2.85 --tension-mN 100 --mass-kg 17.5 --speed-mps 5
   tetherlib map --lp0 1.8332 --tension 2.1891 --json
   tetherlib sweep --lp0 0.2:22:101:log --tension 0.1:220:101:log --out maps.npz
+  tetherlib sweep --lp0 0.2:22:101:log --tension 0.1:220:101:log --out maps.npz --scheduler local:2
   tetherlib design --altitude-km 1200 --length-km 3 --tension-mN 50:200 --speed-mps 3:6 \\
       --total-mass-kg 70 --min-body-mass-kg 12 --margin 0.1
 """
@@ -177,12 +181,27 @@ def _run_sweep(args):
         raise ValueError(f"out must be a path ending in .npz, got {args.out!r}")
     result = sweep(args.lp0, args.tension, args.step_deg, args.rtol, args.atol, drag=args.drag,
                    initial_length=args.initial_length, formulation=args.formulation,
-                   progress=not args.quiet, cache=not args.no_cache)
+                   progress=not args.quiet, cache=not args.no_cache, **_sweep_distribution(args))
     result.to_npz(args.out)
     return {"out": args.out, "lp0_count": int(result.lp0.size), "tension_count": int(result.tension.size),
             "failed": int(result.failed_count.sum()),
             "average_deployment_range": [float(np.nanmin(result.average_deployment)),
-                                         float(np.nanmax(result.average_deployment))]}
+                                         float(np.nanmax(result.average_deployment))],
+            "chunks_computed": result.chunks_computed, "chunks_reused": result.chunks_reused}
+
+
+def _sweep_distribution(args):
+    """Where and in what chunks a sweep runs (``--scheduler``, ``--chunk-pairs``)."""
+    return {"scheduler": args.scheduler, "chunk_pairs": args.chunk_pairs}
+
+
+def _add_distribution_options(parser):
+    parser.add_argument("--scheduler", metavar="WHERE",
+                        help="run the chunks on Dask: local:N (N worker processes here) or a scheduler address "
+                             "tcp://host:port (default: in this process)")
+    parser.add_argument("--chunk-pairs", type=int, metavar="N",
+                        help="(L'0, T0) pairs per chunk, the unit of work and of the cache "
+                             "(default: about 60000 trajectories a chunk)")
 
 
 def _interval(text):
@@ -283,6 +302,7 @@ def build_parser():
     sweep_parser.add_argument("--out", required=True, help="output file (.npz), written atomically")
     sweep_parser.add_argument("--no-cache", action="store_true", help="neither read nor write the result cache")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_distribution_options(sweep_parser)
     _add_solver_options(sweep_parser)
     sweep_parser.add_argument("--json", action="store_true", help="print a JSON summary")
     sweep_parser.set_defaults(run=_run_sweep)
@@ -323,11 +343,25 @@ def build_parser():
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    with warnings.catch_warnings(), _announce_compiling():
+        warnings.showwarning = _one_line_warning(args.command)
+        try:
+            report = args.run(args)
+        except (ValueError, ImportError) as error:
+            print(f"tetherlib {args.command}: error: {error}", file=sys.stderr)
+            return 2
     try:
-        report = args.run(args)
-    except ValueError as error:
-        print(f"tetherlib {args.command}: error: {error}", file=sys.stderr)
-        return 2
+        _print_output(args, report)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader went away (`tetherlib map ... | head -c 10`): stop quietly with the status of a
+        # tool ended by SIGPIPE, and point stdout at /dev/null so that the exit flush cannot fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + 13
+    return 0
+
+
+def _print_output(args, report):
     if args.json:
         print(json.dumps(report))
     elif args.command == "design":
@@ -336,10 +370,42 @@ def main(argv=None):
         print(format_report(report))
     elif args.command == "sweep":
         print(f"wrote {report['out']}: {report['tension_count']} x {report['lp0_count']} pairs "
-              f"(rows T0, columns L'0), {report['failed']} failed trajectories")
+              f"(rows T0, columns L'0), {report['failed']} failed trajectories; "
+              f"{report['chunks_computed']} chunks computed, {report['chunks_reused']} reused from the cache")
     else:
         _print_report(report)
-    return 0
+
+
+def _one_line_warning(command):
+    """A ``warnings.showwarning`` that prints ``tetherlib COMMAND: warning: ...`` on one line of stderr."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        print(f"tetherlib {command}: warning: {text}", file=sys.stderr if file is None else file)
+    return show
+
+
+COMPILING = "compiling kernels (first run only)"
+"""Said on stderr when numba finds no compiled kernel in its on-disk cache."""
+
+
+@contextlib.contextmanager
+def _announce_compiling():
+    """Say :data:`COMPILING` once on stderr if numba compiles a kernel (a cold cache) inside the block."""
+    from numba.core import event
+
+    class Announce(event.Listener):
+        said = False
+
+        def on_start(self, event):
+            if not self.said:
+                self.said = True
+                print(COMPILING, file=sys.stderr, flush=True)
+
+        def on_end(self, event):
+            pass
+
+    with event.install_listener("numba:compile", Announce()):
+        yield
 
 
 if __name__ == "__main__":

@@ -24,6 +24,9 @@ import contextlib
 
 _FORMS = "None, 'local:N' (N worker processes), an address 'tcp://host:port' or a distributed.Client"
 MAX_LOCAL_WORKERS = 1024
+LOCAL_QUIET = {"dashboard_address": None, "scheduler_kwargs": {"dashboard_address": "127.0.0.1:0"}}
+"""LocalCluster options: no dashboard, and the scheduler's small HTTP server on a free local port
+(its default, 8787, clashes with any other cluster on the machine)."""
 
 
 def _distributed():
@@ -73,8 +76,8 @@ def connect(scheduler):
 
         count = _local_workers(scheduler)
         threads = max(1, numba.config.NUMBA_NUM_THREADS // count)
-        with distributed.LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                                      dashboard_address=None, env={"NUMBA_NUM_THREADS": str(threads)}) as cluster:
+        with distributed.LocalCluster(n_workers=count, threads_per_worker=1, processes=True, env={
+                "NUMBA_NUM_THREADS": str(threads)}, **LOCAL_QUIET) as cluster:
             with distributed.Client(cluster) as client:
                 yield client
         return

@@ -1,0 +1,111 @@
+"""The on-disk cache: unreadable files are recomputed, keys follow the kernels, files get the usual permissions."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import tetherlib
+from tetherlib import cache
+
+SWEEP_ARGS = ([0.5, 1.0, 2.0], [0.5, 2.0])
+SWEEP_OPTIONS = dict(step_deg=30, progress=False, chunk_pairs=2)
+
+
+@pytest.fixture
+def cache_dir(tmp_path, monkeypatch):
+    folder = tmp_path / "cache"
+    monkeypatch.setenv("TETHERLIB_CACHE_DIR", str(folder))
+    return folder
+
+
+def _chunk_files(folder):
+    return sorted(folder.glob("*.npz"))
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "empty", "wrong shape"])
+def test_unreadable_chunk_is_recomputed_with_a_warning(cache_dir, damage):
+    first = tetherlib.sweep(*SWEEP_ARGS, **SWEEP_OPTIONS)
+    victim = _chunk_files(cache_dir)[1]
+    data = victim.read_bytes()
+    if damage == "truncate":
+        victim.write_bytes(data[: len(data) // 2])
+    elif damage == "garbage":
+        victim.write_bytes(os.urandom(len(data)))
+    elif damage == "empty":
+        victim.write_bytes(b"")
+    else:
+        arrays = dict(np.load(victim))
+        np.savez(victim, **{name: value[:1] for name, value in arrays.items()})
+    with pytest.warns(cache.CacheWarning, match="recomputing") as caught:
+        second = tetherlib.sweep(*SWEEP_ARGS, **SWEEP_OPTIONS)
+    assert len(caught) == 1 and victim.name in str(caught[0].message)
+    assert (second.chunks_computed, second.chunks_reused) == (1, 2)
+    np.testing.assert_array_equal(second.average_deployment, first.average_deployment)
+    # Rewritten whole: the next call reads every chunk back, silently.
+    third = tetherlib.sweep(*SWEEP_ARGS, **SWEEP_OPTIONS)
+    assert third.chunks_reused == 3
+
+
+def test_cli_sweep_with_truncated_cache_file_warns_on_one_line(cache_dir, tmp_path):
+    out = tmp_path / "maps.npz"
+    command = [sys.executable, "-m", "tetherlib", "sweep", "--lp0", "0.5:2:3:log", "--tension", "0.5,2",
+               "--step-deg", "30", "--chunk-pairs", "2", "--out", str(out), "--quiet", "--json"]
+    env = dict(os.environ, TETHERLIB_CACHE_DIR=str(cache_dir))
+    first = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
+    assert first.returncode == 0, first.stderr
+    expected = tetherlib.Sweep.from_npz(out)
+    victim = _chunk_files(cache_dir)[0]
+    victim.write_bytes(victim.read_bytes()[:100])  # what a full disk or a kill mid-copy leaves
+    again = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    lines = again.stderr.strip().splitlines()
+    assert len(lines) == 1 and "warning" in lines[0] and victim.name in lines[0], again.stderr
+    assert "Traceback" not in again.stderr
+    report = json.loads(again.stdout)
+    assert (report["chunks_computed"], report["chunks_reused"]) == (1, 2)
+    np.testing.assert_array_equal(tetherlib.Sweep.from_npz(out).average_deployment, expected.average_deployment)
+
+
+def test_keys_follow_the_kernel_sources(tmp_path, monkeypatch):
+    key = cache.cache_key("sweep-chunk", lp0=[1.0], rtol=1e-8)
+    copy = tmp_path / "core"
+    shutil.copytree(cache.KERNEL_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(cache, "KERNEL_DIR", copy)
+    assert cache.cache_key("sweep-chunk", lp0=[1.0], rtol=1e-8) == key  # the contents count, not the path
+    edited = tmp_path / "edited" / "core"
+    shutil.copytree(copy, edited)
+    stepper = edited / "stepper.py"
+    stepper.write_text(stepper.read_text().replace("SAFETY = 0.9", "SAFETY = 0.8"))
+    assert stepper.read_text() != (copy / "stepper.py").read_text()
+    monkeypatch.setattr(cache, "KERNEL_DIR", edited)
+    assert cache.cache_key("sweep-chunk", lp0=[1.0], rtol=1e-8) != key
+    # A new kernel file counts too.
+    added = tmp_path / "added" / "core"
+    shutil.copytree(copy, added)
+    (added / "extra.py").write_text("X = 1\n")
+    monkeypatch.setattr(cache, "KERNEL_DIR", added)
+    assert cache.cache_key("sweep-chunk", lp0=[1.0], rtol=1e-8) != key
+    # And every sweep chunk is keyed through cache_key (so through the kernel hash).
+    monkeypatch.setattr(cache, "KERNEL_DIR", edited)
+    monkeypatch.setenv("TETHERLIB_CACHE_DIR", str(tmp_path / "c"))
+    tetherlib.sweep([1.0], [1.0], step_deg=30, progress=False)
+    monkeypatch.setattr(cache, "KERNEL_DIR", copy)
+    assert tetherlib.sweep([1.0], [1.0], step_deg=30, progress=False).chunks_computed == 1
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o027, 0o002])
+def test_cache_and_output_files_get_the_usual_permissions(cache_dir, tmp_path, umask):
+    previous = os.umask(umask)
+    try:
+        result = tetherlib.sweep([1.0, 2.0], [1.0], step_deg=30, progress=False)
+        result.to_npz(tmp_path / "out.npz")
+    finally:
+        os.umask(previous)
+    expected = 0o666 & ~umask
+    for path in [*_chunk_files(cache_dir), tmp_path / "out.npz"]:
+        assert os.stat(path).st_mode & 0o777 == expected, (path, oct(os.stat(path).st_mode))
