@@ -36,7 +36,7 @@ from numba import njit
 _POLE_COS = 1e-15
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rhs(state, tension, drag):
     """Right-hand side of Eqs. (4)–(6): derivative of ``(L, L', θ, θ', φ, φ')``.
 
@@ -72,7 +72,7 @@ def rhs(state, tension, drag):
     return (length_rate, length_acc, pitch_rate, pitch_acc, roll_rate, roll_acc)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rhs_cartesian(state, tension, drag):
     """Right-hand side of the model in rotating-frame Cartesian coordinates ``(x, y, z, x', y', z')``.
 
@@ -85,7 +85,7 @@ def rhs_cartesian(state, tension, drag):
     return (vx, vy, vz, 2.0 * vy + 3.0 * x - pull * x, -2.0 * vx - pull * y, -z - pull * z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cartesian_from_spherical(state):
     """``(L, L', θ, θ', φ, φ')`` → ``(x, y, z, x', y', z')`` with r = L (cos θ cos φ, sin θ cos φ, sin φ)."""
     length, length_rate, pitch, pitch_rate, roll, roll_rate = state

@@ -22,9 +22,18 @@ final length.
 
 import math
 
-from numba import njit
+from numba import njit, types
 
 from .equations import cartesian_from_spherical, rhs, rhs_cartesian
+
+# Compile time (issue 12): the small helpers here and in equations.py are plain numba functions,
+# not ``inline="always"``: numba's own inlining re-typed each of them at every call site, while
+# LLVM inlines them anyway (the same speed and the same bits, measured).  The three called with a
+# constant index carry an explicit signature: without one numba compiles a specialisation per
+# constant (Literal[int]): 6 of _dense_component, 2 of _event_value, 2 of _crossing.  Together
+# this halves the first run's compile time (README, "Cold start").
+_STATE = types.UniTuple(types.float64, 6)
+_DENSE = types.UniTuple(types.UniTuple(types.float64, 4), 6)
 
 STOPPED = 0
 """Outcome code: deployment stopped at L′ = 0 before L = 1."""
@@ -58,25 +67,25 @@ ERROR_EXPONENT = -1.0 / 5.0
 ROOT_ITERATIONS = 100
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _scale(c, k):
     return (c * k[0], c * k[1], c * k[2], c * k[3], c * k[4], c * k[5])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _axpy(c, k, acc):
     """acc + c k, componentwise on 6-tuples."""
     return (acc[0] + c * k[0], acc[1] + c * k[1], acc[2] + c * k[2],
             acc[3] + c * k[3], acc[4] + c * k[4], acc[5] + c * k[5])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _scaled_square(v, y, y_new, rtol, atol):
     scale = atol + rtol * max(abs(y), abs(y_new))
     return (v / scale) * (v / scale)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rms_norm(v, y, y_new, rtol, atol):
     total = (_scaled_square(v[0], y[0], y_new[0], rtol, atol) + _scaled_square(v[1], y[1], y_new[1], rtol, atol)
              + _scaled_square(v[2], y[2], y_new[2], rtol, atol) + _scaled_square(v[3], y[3], y_new[3], rtol, atol)
@@ -84,13 +93,13 @@ def _rms_norm(v, y, y_new, rtol, atol):
     return math.sqrt(total / 6.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _finite(v):
     return (math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
             and math.isfinite(v[3]) and math.isfinite(v[4]) and math.isfinite(v[5]))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _f(state, tension, drag, cartesian):
     if cartesian:
         return rhs_cartesian(state, tension, drag)
@@ -122,7 +131,8 @@ def initial_step(state, derivative, tension, drag, rtol, atol, cartesian):
     return min(100.0 * h0, h1)
 
 
-@njit(cache=True, inline="always")
+@njit(types.UniTuple(types.float64, 4)(types.float64, _STATE, _STATE, _STATE, _STATE, _STATE, _STATE, types.int64),
+      cache=True)
 def _dense_component(h, k1, k3, k4, k5, k6, k7, i):
     """h Σ_i k_i P_ij for component ``i`` of the state: the polynomial's 4 coefficients."""
     q0 = h * (P1[0] * k1[i] + P3[0] * k3[i] + P4[0] * k4[i] + P5[0] * k5[i] + P6[0] * k6[i] + P7[0] * k7[i])
@@ -132,19 +142,19 @@ def _dense_component(h, k1, k3, k4, k5, k6, k7, i):
     return (q0, q1, q2, q3)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _poly(y0, q, sigma):
     return y0 + sigma * (q[0] + sigma * (q[1] + sigma * (q[2] + sigma * q[3])))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dense_state(y, q, sigma):
     """The continuous extension at t + σh (``q`` holds one coefficient 4-tuple per component)."""
     return (_poly(y[0], q[0], sigma), _poly(y[1], q[1], sigma), _poly(y[2], q[2], sigma),
             _poly(y[3], q[3], sigma), _poly(y[4], q[4], sigma), _poly(y[5], q[5], sigma))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def length_of(state, cartesian):
     """Nondimensional length L̃ of a state in either form."""
     if cartesian:
@@ -152,7 +162,7 @@ def length_of(state, cartesian):
     return state[0]
 
 
-@njit(cache=True, inline="always")
+@njit(types.float64(_STATE, types.int64, types.boolean), cache=True)
 def _event_value(state, which, cartesian):
     """which = 0: a quantity with the sign of L′; which = 1: L − 1."""
     if which == 1:
@@ -162,7 +172,7 @@ def _event_value(state, which, cartesian):
     return state[1]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rate_slope(state, derivative, cartesian):
     """Time derivative of the event quantity with the sign of L′ (L″, or |v|² + r·a)."""
     if cartesian:
@@ -193,7 +203,8 @@ def _lowest_rate(y, q, cartesian):
     return d, fd
 
 
-@njit(cache=True)
+@njit(types.float64(_STATE, _DENSE, types.int64, types.boolean, types.float64, types.float64, types.float64,
+                    types.float64), cache=True)
 def _crossing(y, q, which, cartesian, a, b, g_left, g_right):
     """σ in (a, b] where the event function changes sign on the step (Illinois iteration)."""
     fa, fb = g_left, g_right
