@@ -25,10 +25,22 @@ from .core.constants import INITIAL_LENGTH
 from .core.grid import attitude_angles, reduce_grid
 from .core.stepper import FAILED, FULL
 from .distributed import check_scheduler, run_tasks
-from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, check_options, integrate_reduced
+from .maps import (
+    DEFAULT_ATOL,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    attitude_grid,
+    check_engine,
+    check_gravity,
+    check_options,
+    fold_holds,
+    integrate_reduced,
+)
 
 TRAJECTORIES_PER_CHUNK = 60_000
 """Default chunk size: this many distinct trajectories per task (about 0.1–1 s of work)."""
+CUDA_TRAJECTORIES_PER_CHUNK = 4_000_000
+"""Trajectories per kernel launch with ``engine="cuda"`` (a GPU needs ~10⁶ threads in flight)."""
 CHUNK_ARRAYS = ("average_deployment", "full_deployment", "failed_count", "mean_steps")
 """What :func:`compute_chunk` returns for every pair (and ``final_length`` with the maps)."""
 
@@ -122,8 +134,8 @@ def log_values(low, high, count):
 
 def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
-          formulation="cartesian", keep_maps=False, progress=True, cache=True, scheduler=None,
-          chunk_pairs=None):
+          formulation="cartesian", keep_maps=False, progress=True, cache=True, gravity="linear",
+          length_ratio=None, mass_fraction=None, engine="cpu", scheduler=None, chunk_pairs=None):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -132,7 +144,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         L̃′₀ values (> 0), the columns of the result.
     tension_values : array_like
         T̃₀ values (≥ 0), the rows of the result.
-    step_deg, rtol, atol, drag, initial_length, max_steps, formulation
+    step_deg, rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction
         As for :func:`tetherlib.deployment_map`.
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
@@ -141,6 +153,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     cache : bool
         Read/write every chunk in the on-disk cache (:mod:`tetherlib.cache`): a call
         that was stopped resumes where it stopped.
+    engine : {"cpu", "cuda"}
+        As for :func:`tetherlib.deployment_map` (``"cuda"`` is recorded in ``settings`` and the cache key).
     scheduler : None, str or distributed.Client
         Where the chunks run: None, in this process (numba's threads); ``"local:N"``, a
         Dask cluster of N worker processes on this machine, started for this call;
@@ -148,24 +162,33 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         ``distributed.Client``.  See :mod:`tetherlib.distributed`.
     chunk_pairs : int, optional
         (L̃′₀, T̃₀) pairs per chunk, the unit of work, caching and progress (default:
-        :data:`TRAJECTORIES_PER_CHUNK` distinct trajectories a chunk).
+        :data:`TRAJECTORIES_PER_CHUNK` distinct trajectories a chunk, :data:`CUDA_TRAJECTORIES_PER_CHUNK`
+        with ``engine="cuda"``).
 
     Returns
     -------
     Sweep
-        Bit for bit the same for every ``scheduler`` and whether chunks came from the cache.
+        Bit for bit the same for every ``scheduler`` and whether chunks came from the cache
+        (for a given ``engine``).
     """
     lp0_values = check_array("lp0_values", lp0_values, 0.0, math.inf, low_open=True, high_open=True)
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
     rtol, atol, initial_length, max_steps, drag, _ = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
+    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
+    engine = check_engine(engine)
     angles = attitude_grid(step_deg)
     check_scheduler(scheduler)
     settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
                     initial_length=initial_length, formulation=formulation, max_steps=max_steps)
+    if gravity != "linear":  # the linear key is unchanged
+        settings.update(gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction)
+    if engine != "cpu":  # equal to rounding, not bit for bit: its own key (the CPU key is unchanged)
+        settings.update(engine=engine)
     map_shape = (angles.size, angles.size)
     if chunk_pairs is None:
-        chunk_pairs = max(1, TRAJECTORIES_PER_CHUNK // reduce_grid(angles, angles).weight.size)
+        per_chunk = CUDA_TRAJECTORIES_PER_CHUNK if engine == "cuda" else TRAJECTORIES_PER_CHUNK
+        chunk_pairs = max(1, per_chunk // _reduced_grid(settings).weight.size)
     chunk_pairs = check_whole("chunk_pairs", chunk_pairs, 1, 10**9)
 
     tension_grid, lp0_grid = np.meshgrid(tension_values, lp0_values, indexing="ij")
@@ -205,11 +228,11 @@ def compute_chunk(lp0, tension, settings, keep_maps=False):
         ``average_deployment``, ``full_deployment`` (%, NaN where a trajectory failed),
         ``failed_count``, ``mean_steps``, one entry per pair.  Runs in Dask workers too.
     """
-    angles = attitude_angles(settings["step_deg"])
-    reduced = reduce_grid(angles, angles)
+    reduced = _reduced_grid(settings)
     final, outcome, steps = integrate_reduced(
         lp0, tension, np.full(lp0.size, settings["drag"]), reduced, settings["initial_length"],
-        settings["rtol"], settings["atol"], settings["max_steps"], settings["formulation"] == "cartesian")[:3]
+        settings["rtol"], settings["atol"], settings["max_steps"], settings["formulation"] == "cartesian", 0,
+        settings.get("length_ratio"), settings.get("mass_fraction"), engine=settings.get("engine", "cpu"))[:3]
     weight = reduced.weight  # whole numbers: full maps give exactly 100 %
     total = weight.sum()
     failed = (outcome == FAILED) @ weight
@@ -221,6 +244,12 @@ def compute_chunk(lp0, tension, settings, keep_maps=False):
     if keep_maps:
         arrays["final_length"] = final[:, reduced.source]
     return arrays
+
+
+def _reduced_grid(settings):
+    """The distinct trajectories of the IP grid under the symmetries that the settings keep."""
+    angles = attitude_angles(settings["step_deg"])
+    return reduce_grid(angles, angles, fold=fold_holds(settings.get("length_ratio"), settings.get("mass_fraction")))
 
 
 def _load_chunk(key, count, keep_maps, map_shape):
