@@ -45,6 +45,10 @@ def test_cluster_sweep_is_bit_for_bit_the_single_process_one(client):
     loaded = client.run(lambda: len(__import__("tetherlib.core.batch").core.batch.deploy_many.overloads))
     assert sum(loaded.values()) >= 1
     assert os.getpid() not in client.run(os.getpid).values()
+    # The other options travel with the chunks: exact gravity with unequal end bodies (no θ₀ fold).
+    options = dict(step_deg=30, progress=False, cache=False, gravity="exact", length_ratio=0.01, mass_fraction=0.3)
+    assert_same_sweep(tetherlib.sweep(LP0[:2], TENSION, drag=0.2, scheduler=client, chunk_pairs=1, **options),
+                      tetherlib.sweep(LP0[:2], TENSION, drag=0.2, **options))
 
 
 def test_cluster_sweep_writes_each_chunk_to_the_cache(client, tmp_path, monkeypatch):
