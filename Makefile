@@ -39,6 +39,8 @@ test-quick: $(STAMP)
 ## Speed figures quoted in the README.
 bench: $(STAMP)
 	$(PY) benchmarks/bench_deployment.py
+	$(PY) benchmarks/bench_distributed.py
+	$(PY) benchmarks/bench_cold_start.py
 
 ## numba's on-disk cache does not notice edits in imported modules: clear it after editing kernels.
 clean-numba-cache:
