@@ -39,6 +39,21 @@ def effective_mass(mass_a_kg, mass_b_kg):
     return mass_a_kg * mass_b_kg / (mass_a_kg + mass_b_kg)
 
 
+def length_ratio(altitude_m, length_m, earth_radius_m=EARTH_RADIUS_M):
+    """ε = L_f/(R_e + h), the tether's length in orbital radii (exact gravity; the paper's model has ε → 0)."""
+    altitude_m = check_number("altitude_m", altitude_m, 0.0, math.inf, high_open=True)
+    length_m = check_positive("length_m", length_m)
+    earth_radius_m = check_positive("earth_radius_m", earth_radius_m)
+    return length_m / (earth_radius_m + altitude_m)
+
+
+def mass_fraction(mass_a_kg, mass_b_kg):
+    """m_A/(m_A + m_B) of body A, the end the attitude vector points to (exact gravity)."""
+    mass_a_kg = check_positive("mass_a_kg", mass_a_kg)
+    mass_b_kg = check_positive("mass_b_kg", mass_b_kg)
+    return mass_a_kg / (mass_a_kg + mass_b_kg)
+
+
 def to_nondimensional(altitude_m, length_m, tension_N, mass_kg, speed_mps,
                       mu_m3ps2=EARTH_MU_M3PS2, earth_radius_m=EARTH_RADIUS_M):
     """Nondimensional separation speed and tension of a configuration (Eq. 7).

@@ -1,0 +1,300 @@
+"""How far the two-number model holds: exact gravity, and an independent check with REBOUND.
+
+The paper's model (Hill's linearised gravity about the circular orbit of the centre of mass)
+makes deployment a function of (L̃′₀, T̃₀) alone.  With each end body in inverse-square gravity
+two more numbers enter, ε = L_f/(R_e + h) and the mass fraction f = m_A/(m_A + m_B) of the body
+A at the +e end (the end the attitude vector points to; with θ₀, φ₀ ∈ [−90°, 90°] it is the
+upper body).  The library's ``gravity="exact"`` model keeps the centre of mass on its circular
+orbit; :func:`rebound_deploy` keeps nothing fixed: the Earth as a point mass and the two end
+bodies as particles in inertial space, integrated by REBOUND's IAS15 with the constant tension
+as an additional force along their separation, the run ended at the same two events.
+
+The first-order term: expanding the end bodies' gravity about the centre of mass one order
+beyond Hill's, the relative acceleration gains (:func:`tetherlib.core.equations.first_order_gravity`)
+
+    δr″ = ε (1 − 2f) [3 x r − ½ (15 x² − 3 |r|²) x̂],        1 − 2f = (m_B − m_A)/M,
+
+the gradient of the P₂ (quadrupole-type) part of the tidal potential, quadratic in r.  So at
+first order one number enters, the product ε (m_B − m_A)/M; for equal bodies it vanishes and
+the error is of order ε².  :func:`first_order_sensitivity` integrates the linear model with
+c times the bracket (scipy ``solve_ivp``, its own event handling) and differentiates in c,
+which predicts the error ≈ c · ∂L̃/∂c.
+
+REBOUND is imported here only (studies may depend on it; the library does not).
+"""
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from .. import cache as disk_cache
+from ..core.constants import INITIAL_LENGTH
+from ..core.stepper import FULL, STOPPED
+from ..maps import check_gravity, check_pair, deploy_attitudes, deployment_map
+from ..parameters import effective_mass
+
+CHECKPOINT = 0.05
+"""Spacing in t̃ of the checkpoints at which the REBOUND run looks for the events."""
+IAS15_EPSILON = 1e-9
+"""IAS15's accuracy parameter (REBOUND's default)."""
+
+
+def _rebound_simulation(time, bodies, radius, tension, mass_fraction):
+    """A REBOUND simulation at ``time`` with the Earth at the origin and the two end bodies ``bodies``.
+
+    Units: lengths in L_f, time in 1/Ω, G = 1, so the Earth's mass is μ = R³ (R = 1/ε).
+    The tension acts on A (index 1) towards B and on B (index 2) towards A, per unit mass
+    T̃ m̄/m_A = T̃ (1 − f) and T̃ m̄/m_B = T̃ f.
+    """
+    import rebound
+
+    sim = rebound.Simulation()
+    sim.G = 1.0
+    sim.integrator = "ias15"
+    sim.add(m=radius**3)
+    for body in bodies:
+        sim.add(m=0.0, x=body[0], y=body[1], z=body[2], vx=body[3], vy=body[4], vz=body[5])
+    sim.N_active = 1
+    sim.t = time
+    sim.exact_finish_time = 1
+    sim.force_is_velocity_dependent = 0
+    pull_a, pull_b = tension * (1.0 - mass_fraction), tension * mass_fraction
+
+    def tether(_):
+        a, b = sim.particles[1], sim.particles[2]
+        dx, dy, dz = a.x - b.x, a.y - b.y, a.z - b.z
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        ux, uy, uz = dx / length, dy / length, dz / length
+        a.ax -= pull_a * ux
+        a.ay -= pull_a * uy
+        a.az -= pull_a * uz
+        b.ax += pull_b * ux
+        b.ay += pull_b * uy
+        b.az += pull_b * uz
+
+    sim.additional_forces = tether
+    return sim
+
+
+def _bodies(sim):
+    return [(p.x, p.y, p.z, p.vx, p.vy, p.vz) for p in (sim.particles[1], sim.particles[2])]
+
+
+def _relative(bodies):
+    return np.subtract(bodies[0], bodies[1])
+
+
+def _rate_slope(bodies, radius, tension):
+    """d(r·r′)/dt = |r′|² + r·r″ for inertial end-body states (gravity of μ = R³ plus the tension)."""
+    r = _relative(bodies)
+    mu = radius**3
+    acceleration = np.zeros(3)
+    for sign, body in ((1.0, bodies[0]), (-1.0, bodies[1])):
+        p = np.array(body[:3])
+        acceleration += sign * (-mu * p / np.linalg.norm(p) ** 3)
+    acceleration -= tension * r[:3] / np.linalg.norm(r[:3])
+    return float(r[3:] @ r[3:] + r[:3] @ acceleration)
+
+
+def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, *,
+                   initial_length=INITIAL_LENGTH, max_time=200.0, checkpoint=CHECKPOINT, xtol=1e-13):
+    """One deployment integrated by REBOUND (IAS15) in inertial space, to the first terminal event.
+
+    At t = 0 the rotating orbital frame and the inertial frame coincide; the centre of mass is at
+    R x̂ on a circular orbit of speed R (Ω = 1); body A at R x̂ + (1 − f) r, B at R x̂ − f r, with
+    r = L̃(0) e(θ₀, φ₀), r′ = L̃′₀ e at rest in the rotating frame (inertial velocity adds ẑ × p).
+    The events are those of :func:`tetherlib.core.stepper.deploy` — |r|·d|r|/dt = r·r′ crossing 0
+    (stopped) or |r| = 1 (full) — both invariant under the frame's rotation.  They are bracketed
+    between checkpoints ``checkpoint`` apart (a dip of r·r′ below 0 between two checkpoints is
+    caught where its slope turns from − to +), and located by Brent's method on fresh REBOUND runs
+    from the left checkpoint, to ``xtol`` in t̃.
+
+    Parameters
+    ----------
+    lp0, tension : float
+        L̃′₀ and T̃₀ (Eq. 7).
+    pitch_deg, roll_deg : float
+        Initial position θ₀, φ₀ in degrees.
+    length_ratio, mass_fraction : float
+        ε = L_f/(R_e + h) in (0, 0.5) and m_A/(m_A + m_B) in (0, 1).
+
+    Returns
+    -------
+    final_length : float
+        L̃ at the event (1 for full deployment; NaN if no event before ``max_time``).
+    outcome : int
+        :data:`~tetherlib.core.stepper.STOPPED` or ``FULL`` (``FAILED`` if no event).
+    final_time : float
+        t̃ at the event.
+    """
+    lp0, tension = check_pair(lp0, tension)
+    length_ratio, mass_fraction = check_gravity("exact", length_ratio, mass_fraction)
+    radius = 1.0 / length_ratio
+    pitch, roll = math.radians(pitch_deg), math.radians(roll_deg)
+    e = np.array([math.cos(pitch) * math.cos(roll), math.sin(pitch) * math.cos(roll), math.sin(roll)])
+    r, v = initial_length * e, lp0 * e
+    bodies = []
+    for share in (1.0 - mass_fraction, -mass_fraction):
+        p = np.array([radius, 0.0, 0.0]) + share * r
+        velocity = np.array([0.0, radius, 0.0]) + share * (v + np.cross([0.0, 0.0, 1.0], r))
+        bodies.append(tuple(p) + tuple(velocity))
+
+    def state_at(left_time, left_bodies, time):
+        if time == left_time:
+            return left_bodies
+        sim = _rebound_simulation(left_time, left_bodies, radius, tension, mass_fraction)
+        sim.integrate(time)
+        return _bodies(sim)
+
+    def rate(b):
+        rel = _relative(b)
+        return float(rel[:3] @ rel[3:])
+
+    def excess(b):
+        return float(np.linalg.norm(_relative(b)[:3]) - 1.0)
+
+    sim = _rebound_simulation(0.0, bodies, radius, tension, mass_fraction)
+    left_time, left_bodies = 0.0, bodies
+    left_slope = _rate_slope(bodies, radius, tension)
+    steps = int(math.ceil(max_time / checkpoint))
+    for k in range(1, steps + 1):
+        time = k * checkpoint
+        sim.integrate(time)
+        now = _bodies(sim)
+        rate_now, excess_now = rate(now), excess(now)
+        slope_now = _rate_slope(now, radius, tension)
+        stop_end = None
+        if rate_now <= 0.0:
+            stop_end = time
+        elif excess_now < 0.0 and left_slope < 0.0 < slope_now:  # a dip that may cross 0 and recover
+            lowest = minimize_scalar(lambda t: rate(state_at(left_time, left_bodies, t)),
+                                     bounds=(left_time, time), method="bounded", options={"xatol": xtol})
+            if lowest.fun <= 0.0:
+                stop_end = lowest.x
+        if stop_end is not None:
+            stop = brentq(lambda t: rate(state_at(left_time, left_bodies, t)), left_time, stop_end, xtol=xtol)
+            at_stop = state_at(left_time, left_bodies, stop)
+            if excess(at_stop) < 0.0:
+                return float(np.linalg.norm(_relative(at_stop)[:3])), STOPPED, stop
+            full_end = stop
+        elif excess_now >= 0.0:
+            full_end = time
+        else:
+            left_time, left_bodies, left_slope = time, now, slope_now
+            continue
+        full = brentq(lambda t: excess(state_at(left_time, left_bodies, t)), left_time, full_end, xtol=xtol)
+        return 1.0, FULL, full
+    from ..core.stepper import FAILED
+
+    return math.nan, FAILED, max_time
+
+
+def rebound_attitudes(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, **options):
+    """:func:`rebound_deploy` for each IP of two equal-length arrays: (final_length, outcome, final_time)."""
+    runs = [rebound_deploy(lp0, tension, p, r, length_ratio, mass_fraction, **options)
+            for p, r in zip(np.atleast_1d(pitch_deg), np.atleast_1d(roll_deg))]
+    final_length, outcome, final_time = (np.array(column) for column in zip(*runs))
+    return final_length, outcome.astype(np.int8), final_time
+
+
+def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True):
+    """REBOUND's final length over the IP grid (rows θ₀, columns φ₀), filled by the symmetries that hold.
+
+    The φ₀ → −φ₀ mirror holds in full gravity; θ₀ = −90° ≡ +90° only for equal bodies.
+    Cached on disk (:mod:`tetherlib.cache`).  Returns (final_length, outcome), each of the grid's shape.
+    """
+    from ..core.grid import reduce_grid
+    from ..maps import attitude_grid, fold_holds
+
+    angles = attitude_grid(step_deg)
+    key = disk_cache.cache_key("rebound_map", lp0=float(lp0), tension=float(tension), step_deg=float(step_deg),
+                               length_ratio=float(length_ratio), mass_fraction=float(mass_fraction),
+                               checkpoint=CHECKPOINT)
+    stored = disk_cache.load(key) if cache else None
+    if stored is None:
+        reduced = reduce_grid(angles, angles, fold=fold_holds(length_ratio, mass_fraction))
+        final_length, outcome, _ = rebound_attitudes(lp0, tension, reduced.task_pitch_deg, reduced.task_roll_deg,
+                                                     length_ratio, mass_fraction)
+        stored = dict(final_length=final_length[reduced.source], outcome=outcome[reduced.source])
+        if cache:
+            disk_cache.store(key, **stored)
+    return stored["final_length"], stored["outcome"]
+
+
+def fit_slope(x, y):
+    """Slope of the least-squares line through (log x, log y)."""
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+def length_ratio_of(altitude_m, length_m):
+    """ε = L_f/(R_e + h) with the library's Earth radius."""
+    from ..parameters import length_ratio
+
+    return length_ratio(altitude_m, length_m)
+
+
+def error_scaling(lp0, tension, pitch_deg, roll_deg, lengths_m, altitude_m, mass_fractions, rtol=1e-12,
+                  atol=1e-14):
+    """Largest per-IP |L̃_final − L̃_final(REBOUND)| of each library model, tether by tether.
+
+    Parameters
+    ----------
+    lp0, tension : float
+        L̃′₀, T̃₀, held fixed (the paper's claim is that they alone decide the deployment).
+    pitch_deg, roll_deg : array_like
+        The IPs compared (pick ones whose runs stop: a full deployment's final length is 1 in every model).
+    lengths_m, altitude_m : array_like, float
+        Tether lengths L_f and the altitude h giving ε = L_f/(R_e + h).
+    mass_fractions : array_like
+        m_A/(m_A + m_B) values.
+
+    Returns
+    -------
+    dict
+        ``length_ratio`` (n_lengths,), ``linear_error`` and ``exact_error`` (n_fractions, n_lengths),
+        and ``slope_linear``, ``slope_exact`` (n_fractions,): log-log slopes against ε.
+    """
+    pitch_deg, roll_deg = np.atleast_1d(pitch_deg).astype(float), np.atleast_1d(roll_deg).astype(float)
+    epsilon = np.array([length_ratio_of(altitude_m, length) for length in np.atleast_1d(lengths_m)])
+    fractions = np.atleast_1d(mass_fractions).astype(float)
+    linear, _ = deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol, atol)
+    linear_error = np.empty((fractions.size, epsilon.size))
+    exact_error = np.empty_like(linear_error)
+    for i, fraction in enumerate(fractions):
+        for j, eps in enumerate(epsilon):
+            reference, _, _ = rebound_attitudes(lp0, tension, pitch_deg, roll_deg, eps, fraction)
+            exact, _ = deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol, atol, gravity="exact",
+                                        length_ratio=eps, mass_fraction=fraction)
+            linear_error[i, j] = np.max(np.abs(linear - reference))
+            exact_error[i, j] = np.max(np.abs(exact - reference))
+    return dict(length_ratio=epsilon, mass_fraction=fractions, linear_error=linear_error, exact_error=exact_error,
+                slope_linear=np.array([fit_slope(epsilon, row) for row in linear_error]),
+                slope_exact=np.array([fit_slope(epsilon, row) for row in exact_error]))
+
+
+def paper_body_masses(mass_kg, total_kg=None):
+    """(lighter, heavier) end-body masses with effective mass m̄ = ``mass_kg`` and total M (paper: 70 kg).
+
+    m_A m_B/M = m̄ and m_A + m_B = M give m = M/2 ∓ √(M²/4 − m̄ M).
+    """
+    from ..core.constants import TOTAL_MASS_PAPER_KG
+
+    total = TOTAL_MASS_PAPER_KG if total_kg is None else float(total_kg)
+    root = math.sqrt(max(total * total / 4.0 - mass_kg * total, 0.0))
+    light, heavy = total / 2.0 - root, total / 2.0 + root
+    if not math.isclose(effective_mass(light, heavy), mass_kg, rel_tol=1e-9):
+        raise ValueError(f"mass_kg must be at most total_kg/4 = {total / 4:g}, got {mass_kg!r}")
+    return light, heavy
+
+
+def placements(mass_kg):
+    """The mass fractions f = m_A/M of the two placements: heavy body up (A, the upper end) and down.
+
+    Equal bodies have one placement, f = ½.
+    """
+    light, heavy = paper_body_masses(mass_kg)
+    if math.isclose(light, heavy):
+        return {"equal bodies": 0.5}
+    total = light + heavy
+    return {"heavy body up": heavy / total, "heavy body down": light / total}
