@@ -10,8 +10,9 @@ import numpy as np
 from . import __version__
 from ._validation import check_number, check_positive
 from .core.constants import INITIAL_LENGTH
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
-from .parameters import effective_mass, orbital_rate, to_nondimensional, to_nondimensional_drag
+from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, GRAVITY, deployment_map
+from .parameters import (effective_mass, length_ratio, mass_fraction, orbital_rate, to_nondimensional,
+                         to_nondimensional_drag)
 
 DESCRIPTION = """\
 Predict how far a tethered satellite deploys (Mantri, Mazzoleni & Padgett).
@@ -29,6 +30,8 @@ Everything depends only on two numbers (Eq. 7):
 EPILOG = """\
 examples:
   tetherlib predict --altitude-km 1200 --length-km 2.85 --tension-mN 100 --mass-kg 17.5 --speed-mps 5
+  tetherlib predict --altitude-km 1200 --length-km 100 --tension-mN 100 --speed-mps 5 \
+      --gravity exact --mass-a-kg 57.9 --mass-b-kg 12.1
   tetherlib map --lp0 1.8332 --tension 2.1891 --json
   tetherlib sweep --lp0 0.2:22:101:log --tension 0.1:220:101:log --out maps.npz
   tetherlib design --altitude-km 1200 --length-km 3 --tension-mN 50:200 --speed-mps 3:6 \\
@@ -121,6 +124,10 @@ def _print_report(report):
     print(f"nondimensional speed  L'0 = {report['lp0']:.6g}")
     print(f"nondimensional tension T0 = {report['tension']:.6g}" +
           (f"   (quadratic friction k = {report['drag']:.6g})" if report["drag"] else ""))
+    gravity = report.get("gravity", {})
+    if gravity.get("model") == "exact":
+        print(f"exact gravity: length ratio L_f/(R_e + h) = {gravity['length_ratio']:.6g}, "
+              f"mass fraction m_A/(m_A + m_B) = {gravity['mass_fraction']:.6g}")
     print(f"average deployment     AD = {report['average_deployment']:.2f} % of the tether length")
     print(f"full deployment       PFD = {report['full_deployment']:.2f} % of initial attitudes "
           f"({report['full']} of {report['attitudes']}; {report['failed']} failed)")
@@ -141,32 +148,56 @@ def _run_map(args):
     return _map_report(result, args.step_deg)
 
 
+def _body_masses(args):
+    """(m_A, m_B) from --mass-a-kg/--mass-b-kg or --masses-kg, or None for --mass-kg; one way only."""
+    pair = (args.mass_a_kg, args.mass_b_kg)
+    if (pair[0] is None) != (pair[1] is None):
+        raise ValueError("--mass-a-kg and --mass-b-kg go together")
+    ways = [args.mass_kg is not None, args.masses_kg is not None, pair[0] is not None]
+    if sum(ways) != 1:
+        raise ValueError("give exactly one of --mass-kg (effective mass), --masses-kg, or --mass-a-kg with "
+                         "--mass-b-kg (two end-body masses)")
+    if pair[0] is not None:
+        return check_positive("--mass-a-kg", pair[0]), check_positive("--mass-b-kg", pair[1])
+    if args.masses_kg is not None:
+        return check_positive("--masses-kg", args.masses_kg[0]), check_positive("--masses-kg", args.masses_kg[1])
+    if args.gravity == "exact":
+        raise ValueError("--gravity exact needs the two end-body masses (--mass-a-kg and --mass-b-kg)")
+    return None
+
+
 def _run_predict(args):
-    if (args.mass_kg is None) == (args.masses_kg is None):
-        raise ValueError("give exactly one of --mass-kg (effective mass) or --masses-kg (two end-body masses)")
+    bodies = _body_masses(args)
     # Check in the units the user typed, so that the message names the option.
     check_number("--altitude-km", args.altitude_km, 0.0, math.inf, high_open=True)
     check_positive("--length-km", args.length_km)
     check_number("--tension-mN", args.tension_mN, 0.0, math.inf, high_open=True)
     check_positive("--speed-mps", args.speed_mps)
     check_number("--drag-kgpm", args.drag_kgpm, 0.0, math.inf, high_open=True)
-    if args.masses_kg is None:
-        mass = check_positive("--mass-kg", args.mass_kg)
-    else:
-        mass = effective_mass(check_positive("--masses-kg", args.masses_kg[0]),
-                              check_positive("--masses-kg", args.masses_kg[1]))
+    mass = check_positive("--mass-kg", args.mass_kg) if bodies is None else effective_mass(*bodies)
     length_m = args.length_km * 1e3
+    gravity = {}
+    if args.gravity == "exact":
+        gravity = dict(gravity="exact", length_ratio=length_ratio(args.altitude_km * 1e3, length_m),
+                       mass_fraction=mass_fraction(*bodies))
+        if gravity["length_ratio"] >= 0.5:
+            limit_km = 0.5 * length_m / gravity["length_ratio"] / 1e3
+            raise ValueError(f"--length-km must be below half the orbit radius, {limit_km:g} km, with --gravity "
+                             f"exact, got {args.length_km!r}")
     lp0, tension = to_nondimensional(args.altitude_km * 1e3, length_m, args.tension_mN * 1e-3, mass,
                                      args.speed_mps)
     drag = to_nondimensional_drag(args.drag_kgpm, length_m, mass)
     result = deployment_map(lp0, tension, args.step_deg, args.rtol, args.atol, drag=drag,
-                            initial_length=args.initial_length, formulation=args.formulation)
+                            initial_length=args.initial_length, formulation=args.formulation, **gravity)
     report = _map_report(result, args.step_deg)
+    report["gravity"] = {"model": args.gravity, **{k: v for k, v in gravity.items() if k != "gravity"}}
     minutes = 2 * math.pi / orbital_rate(args.altitude_km * 1e3) / 60.0
     report["duration_min"] = {key: value * minutes for key, value in report["duration_orbits"].items()}
     report["inputs"] = {"altitude_km": args.altitude_km, "length_km": args.length_km,
                         "tension_mN": args.tension_mN, "effective_mass_kg": mass,
                         "speed_mps": args.speed_mps, "drag_kgpm": args.drag_kgpm}
+    if bodies is not None:
+        report["inputs"].update(mass_a_kg=bodies[0], mass_b_kg=bodies[1])
     return report
 
 
@@ -262,8 +293,14 @@ def build_parser():
                          help="effective mass m_A m_B / (m_A + m_B), kg (> 0; paper: 10 to 17.5)")
     predict.add_argument("--masses-kg", type=float, nargs=2, metavar=("M_A", "M_B"),
                          help="the two end-body masses, kg (each > 0), instead of --mass-kg")
+    predict.add_argument("--mass-a-kg", type=float, metavar="M_A",
+                         help="mass of end body A, the end the attitude vector points to (the upper one), kg (> 0)")
+    predict.add_argument("--mass-b-kg", type=float, metavar="M_B", help="mass of end body B, kg (> 0)")
     predict.add_argument("--speed-mps", type=float, required=True,
                          help="initial separation speed, m/s (> 0; paper: 3 to 6)")
+    predict.add_argument("--gravity", choices=GRAVITY, default="linear",
+                         help="linear: the paper's Hill gravity (default); exact: inverse-square gravity on each "
+                              "end body (needs --mass-a-kg and --mass-b-kg; tether length < half the orbit radius)")
     predict.add_argument("--drag-kgpm", type=float, default=0.0,
                          help="quadratic deployer friction k in T = T0 + k v^2, kg/m (>= 0, default 0)")
     _add_solver_options(predict)
