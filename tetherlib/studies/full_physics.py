@@ -298,3 +298,180 @@ def placements(mass_kg):
         return {"equal bodies": 0.5}
     total = light + heavy
     return {"heavy body up": heavy / total, "heavy body down": light / total}
+
+
+PAPER_ALTITUDE_M = 1200e3
+"""Section IV's altitude (Table 1)."""
+PAPER_LENGTH_M = 2850.0
+"""Section IV's tether length (Table 1)."""
+
+
+def paper_missions():
+    """The distinct configurations of Table 1 (the paper lists one twice), in the paper's order."""
+    from .paper import TABLE_1
+
+    seen, missions = set(), []
+    for configuration in TABLE_1:
+        key = (configuration.tension_N, configuration.mass_kg, configuration.speed_mps)
+        if key not in seen:
+            seen.add(key)
+            missions.append(configuration)
+    return missions
+
+
+def _maps(lp0, tension, step_deg, eps, fraction):
+    linear = deployment_map(lp0, tension, step_deg)
+    exact = deployment_map(lp0, tension, step_deg, gravity="exact", length_ratio=eps, mass_fraction=fraction)
+    return linear, exact
+
+
+def mission_accuracy(step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, length_m=PAPER_LENGTH_M):
+    """The paper's model, and the exact-gravity model, against REBOUND at the paper's own missions.
+
+    For each distinct Table 1 configuration and each placement of its end bodies (total 70 kg:
+    heavy body up or down; one placement for equal bodies), over the IP grid: AD and PFD of the
+    three, the largest per-IP |ΔL̃| of each library model against REBOUND, and the IPs whose outcome
+    (stopped or full) differs from REBOUND's.
+
+    Returns
+    -------
+    list of dict
+        One row per (configuration, placement).
+    """
+    eps = length_ratio_of(altitude_m, length_m)
+    rows = []
+    for configuration in paper_missions():
+        lp0, tension = configuration.nondimensional
+        for placement, fraction in placements(configuration.mass_kg).items():
+            reference, reference_outcome = rebound_map(lp0, tension, step_deg, eps, fraction)
+            linear, exact = _maps(lp0, tension, step_deg, eps, fraction)
+            count = reference.size
+            rows.append(dict(
+                label=configuration.label, figure=configuration.figure, placement=placement,
+                mass_fraction=fraction, length_ratio=eps,
+                ad_linear=linear.average_deployment, ad_exact=exact.average_deployment,
+                ad_rebound=100.0 * float(np.mean(reference)),
+                pfd_linear=linear.full_deployment, pfd_exact=exact.full_deployment,
+                pfd_rebound=100.0 * np.count_nonzero(reference_outcome == FULL) / count,
+                linear_error=float(np.max(np.abs(linear.final_length - reference))),
+                exact_error=float(np.max(np.abs(exact.final_length - reference))),
+                linear_outcome_changes=int(np.count_nonzero(linear.outcome != reference_outcome)),
+                exact_outcome_changes=int(np.count_nonzero(exact.outcome != reference_outcome))))
+    return rows
+
+
+def map_change(lp0, tension, step_deg, eps, fraction):
+    """(ΔAD in pp, number of IPs whose outcome changes) of exact gravity against the paper's model."""
+    linear, exact = _maps(lp0, tension, step_deg, eps, fraction)
+    return (exact.average_deployment - linear.average_deployment,
+            int(np.count_nonzero(exact.outcome != linear.outcome)))
+
+
+def length_threshold(lp0, tension, fraction, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=0.1,
+                     lengths_m=None, refinements=8):
+    """Shortest tether (L̃′₀, T̃₀ held) at which exact gravity moves AD by more than ``ad_pp`` or PFD by one IP.
+
+    A scan over ``lengths_m`` (default 25 log-spaced from 1 km to 3000 km at ``altitude_m``) finds the
+    first length where each criterion holds; ``refinements`` bisections (in log L_f) against the
+    scan point before it locate it.  The length is in metres (NaN if no scanned length reaches it).
+
+    Returns
+    -------
+    dict
+        ``ad_length_m``, ``pfd_length_m``: the two thresholds; ``lengths_m``, ``ad_change``,
+        ``outcome_changes``: the scan.
+    """
+    lengths_m = np.geomspace(1e3, 3000e3, 25) if lengths_m is None else np.asarray(lengths_m, dtype=float)
+
+    def change(length):
+        return map_change(lp0, tension, step_deg, length_ratio_of(altitude_m, length), fraction)
+
+    scan = [change(length) for length in lengths_m]
+    ad_change = np.array([c[0] for c in scan])
+    outcome_changes = np.array([c[1] for c in scan])
+    tests = {"ad_length_m": lambda c: abs(c[0]) > ad_pp, "pfd_length_m": lambda c: c[1] >= 1}
+    result = dict(lengths_m=lengths_m, ad_change=ad_change, outcome_changes=outcome_changes)
+    for name, holds in tests.items():
+        first = next((k for k, c in enumerate(scan) if holds(c)), None)
+        if first is None:
+            result[name] = math.nan
+            continue
+        if first == 0:
+            result[name] = float(lengths_m[0])
+            continue
+        low, high = math.log(lengths_m[first - 1]), math.log(lengths_m[first])
+        for _ in range(refinements):
+            middle = 0.5 * (low + high)
+            if holds(change(math.exp(middle))):
+                high = middle
+            else:
+                low = middle
+        result[name] = math.exp(high)
+    return result
+
+
+def mission_thresholds(step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, lengths_m=None, refinements=8, cache=True):
+    """:func:`length_threshold` for every distinct Table 1 configuration and placement (cached on disk)."""
+    key = disk_cache.cache_key("gravity_thresholds", step_deg=float(step_deg), altitude_m=float(altitude_m),
+                               lengths_m=None if lengths_m is None else np.asarray(lengths_m, dtype=float),
+                               refinements=int(refinements))
+    stored = disk_cache.load(key) if cache else None
+    labels = [(c.label, c.figure, p, f) for c in paper_missions() for p, f in placements(c.mass_kg).items()]
+    if stored is None:
+        ad, pfd = [], []
+        for configuration in paper_missions():
+            lp0, tension = configuration.nondimensional
+            for fraction in placements(configuration.mass_kg).values():
+                found = length_threshold(lp0, tension, fraction, step_deg, altitude_m, lengths_m=lengths_m,
+                                         refinements=refinements)
+                ad.append(found["ad_length_m"])
+                pfd.append(found["pfd_length_m"])
+        stored = dict(ad_length_m=np.array(ad), pfd_length_m=np.array(pfd))
+        if cache:
+            disk_cache.store(key, **stored)
+    return [dict(label=label, figure=figure, placement=placement, mass_fraction=fraction,
+                 ad_length_m=float(stored["ad_length_m"][k]), pfd_length_m=float(stored["pfd_length_m"][k]))
+            for k, (label, figure, placement, fraction) in enumerate(labels)]
+
+
+def _first_order_run(lp0, tension, pitch_deg, roll_deg, coefficient, initial_length, rtol, atol):
+    """Final length of the linear model plus ``coefficient`` × the P₂ term, by scipy's ``solve_ivp``."""
+    from scipy.integrate import solve_ivp
+
+    from ..core.equations import first_order_gravity, rhs_cartesian
+
+    def rhs(_, y):
+        state = tuple(y)
+        derivative = rhs_cartesian(state, tension, 0.0)
+        extra = first_order_gravity(state, coefficient, 0.0)  # f = 0: 1 − 2f = 1
+        return (derivative[0], derivative[1], derivative[2], derivative[3] + extra[0], derivative[4] + extra[1],
+                derivative[5] + extra[2])
+
+    def stop(_, y):
+        return y[0] * y[3] + y[1] * y[4] + y[2] * y[5]
+
+    def full(_, y):
+        return math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2) - 1.0
+
+    stop.terminal, stop.direction = True, -1
+    full.terminal, full.direction = True, 1
+    pitch, roll = math.radians(pitch_deg), math.radians(roll_deg)
+    e = np.array([math.cos(pitch) * math.cos(roll), math.sin(pitch) * math.cos(roll), math.sin(roll)])
+    run = solve_ivp(rhs, (0.0, 200.0), np.concatenate([initial_length * e, lp0 * e]), method="DOP853",
+                    rtol=rtol, atol=atol, events=(stop, full), max_step=0.05)
+    if run.t_events[1].size:
+        return 1.0
+    return float(np.linalg.norm(run.y_events[0][0][:3]))
+
+
+def first_order_sensitivity(lp0, tension, pitch_deg, roll_deg, delta=1e-4, initial_length=INITIAL_LENGTH,
+                            rtol=1e-12, atol=1e-14):
+    """∂L̃_final/∂c at c = 0 per IP, for the linear model plus c × the P₂ bracket (c = ε (1 − 2f)).
+
+    Central difference of two scipy ``solve_ivp`` (DOP853) runs with c = ±``delta``: independent of the
+    library's stepper and of its exact-gravity kernel.  The first-order prediction of the paper's
+    model's error is then L̃_linear − L̃_true ≈ −ε (1 − 2f) ∂L̃/∂c (0 at IPs that deploy fully).
+    """
+    return np.array([(_first_order_run(lp0, tension, p, r, delta, initial_length, rtol, atol)
+                      - _first_order_run(lp0, tension, p, r, -delta, initial_length, rtol, atol)) / (2 * delta)
+                     for p, r in zip(np.atleast_1d(pitch_deg), np.atleast_1d(roll_deg))])
