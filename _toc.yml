@@ -17,3 +17,4 @@ parts:
       - file: book/08_friction
       - file: book/09_design
       - file: book/10_dispersion
+      - file: book/11_gravity

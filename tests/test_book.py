@@ -20,6 +20,7 @@ FAST = {
     "book/08_friction": {"step_deg": 30.0, "log_points": 5},
     "book/09_design": {"step_deg": 30.0, "points": 5},
     "book/10_dispersion": {"step_deg": 30.0, "fine_step_deg": 10.0, "samples": 200},
+    "book/11_gravity": {"step_deg": 30.0, "sensitivity_step_deg": 30.0, "points": 3, "refinements": 1},
 }
 
 

@@ -46,6 +46,8 @@ RULES = {
     "seed": _whole(0, 2**32 - 1),
     "margin": lambda name, value: check_number(name, value, 0.0, 1.0, high_open=True),
     "fine_step_deg": _grid_step,
+    "sensitivity_step_deg": _grid_step,
+    "refinements": _whole(0, 30),
     "initial_length": lambda name, value: check_number(name, value, 0.0, 1.0, low_open=True, high_open=True),
 }
 

@@ -475,3 +475,42 @@ def first_order_sensitivity(lp0, tension, pitch_deg, roll_deg, delta=1e-4, initi
     return np.array([(_first_order_run(lp0, tension, p, r, delta, initial_length, rtol, atol)
                       - _first_order_run(lp0, tension, p, r, -delta, initial_length, rtol, atol)) / (2 * delta)
                      for p, r in zip(np.atleast_1d(pitch_deg), np.atleast_1d(roll_deg))])
+
+
+def first_order_comparison(lp0, tension, fraction, step_deg, lengths_m, altitude_m=PAPER_ALTITUDE_M, cache=True):
+    """The first-order prediction of the paper's model's error against the error measured with REBOUND.
+
+    Over the IP grid (distinct IPs under the mirror φ₀ → −φ₀), for each tether length: the measured
+    error L̃_linear − L̃_REBOUND per IP, the prediction −ε (1 − 2f) ∂L̃/∂c of
+    :func:`first_order_sensitivity`, and the same for AD (weights of the reduced grid).  Cached.
+
+    Returns
+    -------
+    dict
+        ``length_ratio`` (n,), ``measured`` and ``predicted`` (n, n_ips), ``ad_measured`` and
+        ``ad_predicted`` (n,) in pp, ``weight`` (n_ips,).
+    """
+    from ..core.grid import reduce_grid
+    from ..maps import attitude_grid
+
+    lengths_m = np.atleast_1d(np.asarray(lengths_m, dtype=float))
+    key = disk_cache.cache_key("gravity_first_order", lp0=float(lp0), tension=float(tension),
+                               fraction=float(fraction), step_deg=float(step_deg), lengths_m=lengths_m,
+                               altitude_m=float(altitude_m), checkpoint=CHECKPOINT)
+    stored = disk_cache.load(key) if cache else None
+    if stored is None:
+        angles = attitude_grid(step_deg)
+        reduced = reduce_grid(angles, angles, fold=False)
+        pitch, roll = reduced.task_pitch_deg, reduced.task_roll_deg
+        linear, _ = deploy_attitudes(lp0, tension, pitch, roll, 1e-12, 1e-14)
+        sensitivity = first_order_sensitivity(lp0, tension, pitch, roll)
+        epsilon = np.array([length_ratio_of(altitude_m, length) for length in lengths_m])
+        measured = np.array([linear - rebound_attitudes(lp0, tension, pitch, roll, eps, fraction)[0]
+                             for eps in epsilon])
+        predicted = -np.outer(epsilon * (1.0 - 2.0 * fraction), sensitivity)
+        weight = reduced.weight / reduced.weight.sum()
+        stored = dict(length_ratio=epsilon, measured=measured, predicted=predicted, weight=weight,
+                      ad_measured=100.0 * measured @ weight, ad_predicted=100.0 * predicted @ weight)
+        if cache:
+            disk_cache.store(key, **stored)
+    return stored
