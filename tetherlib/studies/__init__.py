@@ -9,7 +9,8 @@ numbers), :mod:`~tetherlib.studies.dimensional_trends` (Section IV, Table 1),
 Beyond it: :mod:`~tetherlib.studies.tolerance`, :mod:`~tetherlib.studies.stop_detection`,
 :mod:`~tetherlib.studies.attitude_step`, :mod:`~tetherlib.studies.initial_length` (with
 :mod:`~tetherlib.studies.settings`: chapter 07), :mod:`~tetherlib.studies.friction`,
-:mod:`~tetherlib.studies.dispersion`, :mod:`~tetherlib.studies.explorer`; and
+:mod:`~tetherlib.studies.dispersion`, :mod:`~tetherlib.studies.explorer`,
+:mod:`~tetherlib.studies.full_physics` (exact gravity and REBOUND: chapter 11); and
 :mod:`~tetherlib.studies.chapters`, the checks of every chapter's papermill parameters.
 
 Studies import the library and the kernels; nothing below imports a study.

@@ -360,9 +360,14 @@ def mission_accuracy(step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, length_m=PAPER_L
     return rows
 
 
-def map_change(lp0, tension, step_deg, eps, fraction):
-    """(ΔAD in pp, number of IPs whose outcome changes) of exact gravity against the paper's model."""
-    linear, exact = _maps(lp0, tension, step_deg, eps, fraction)
+def map_change(lp0, tension, step_deg, eps, fraction, linear=None):
+    """(ΔAD in pp, number of IPs whose outcome changes) of exact gravity against the paper's model.
+
+    ``linear``: the paper's model's map for (lp0, tension, step_deg), if already computed.
+    """
+    if linear is None:
+        linear = deployment_map(lp0, tension, step_deg)
+    exact = deployment_map(lp0, tension, step_deg, gravity="exact", length_ratio=eps, mass_fraction=fraction)
     return (exact.average_deployment - linear.average_deployment,
             int(np.count_nonzero(exact.outcome != linear.outcome)))
 
@@ -383,8 +388,10 @@ def length_threshold(lp0, tension, fraction, step_deg=5.0, altitude_m=PAPER_ALTI
     """
     lengths_m = np.geomspace(1e3, 3000e3, 25) if lengths_m is None else np.asarray(lengths_m, dtype=float)
 
+    linear = deployment_map(lp0, tension, step_deg)
+
     def change(length):
-        return map_change(lp0, tension, step_deg, length_ratio_of(altitude_m, length), fraction)
+        return map_change(lp0, tension, step_deg, length_ratio_of(altitude_m, length), fraction, linear)
 
     scan = [change(length) for length in lengths_m]
     ad_change = np.array([c[0] for c in scan])
@@ -487,8 +494,9 @@ def first_order_comparison(lp0, tension, fraction, step_deg, lengths_m, altitude
     Returns
     -------
     dict
-        ``length_ratio`` (n,), ``measured`` and ``predicted`` (n, n_ips), ``ad_measured`` and
-        ``ad_predicted`` (n,) in pp, ``weight`` (n_ips,).
+        ``length_ratio`` (n,), ``measured`` and ``predicted`` (n, n_ips), ``both_stop`` (n, n_ips): the
+        IPs that stop in both the paper's model and REBOUND, ``ad_measured`` and ``ad_predicted`` (n,)
+        in pp, ``weight`` (n_ips,).
     """
     from ..core.grid import reduce_grid
     from ..maps import attitude_grid
@@ -496,21 +504,24 @@ def first_order_comparison(lp0, tension, fraction, step_deg, lengths_m, altitude
     lengths_m = np.atleast_1d(np.asarray(lengths_m, dtype=float))
     key = disk_cache.cache_key("gravity_first_order", lp0=float(lp0), tension=float(tension),
                                fraction=float(fraction), step_deg=float(step_deg), lengths_m=lengths_m,
-                               altitude_m=float(altitude_m), checkpoint=CHECKPOINT)
+                               altitude_m=float(altitude_m), checkpoint=CHECKPOINT, layout=2)
     stored = disk_cache.load(key) if cache else None
     if stored is None:
         angles = attitude_grid(step_deg)
         reduced = reduce_grid(angles, angles, fold=False)
         pitch, roll = reduced.task_pitch_deg, reduced.task_roll_deg
-        linear, _ = deploy_attitudes(lp0, tension, pitch, roll, 1e-12, 1e-14)
+        linear, linear_outcome = deploy_attitudes(lp0, tension, pitch, roll, 1e-12, 1e-14)
         sensitivity = first_order_sensitivity(lp0, tension, pitch, roll)
         epsilon = np.array([length_ratio_of(altitude_m, length) for length in lengths_m])
-        measured = np.array([linear - rebound_attitudes(lp0, tension, pitch, roll, eps, fraction)[0]
-                             for eps in epsilon])
+        references = [rebound_attitudes(lp0, tension, pitch, roll, eps, fraction) for eps in epsilon]
+        measured = np.array([linear - reference[0] for reference in references])
+        # IPs that stop in both: the final length is smooth in ε there (elsewhere it is 1, or jumps)
+        both_stop = np.array([(linear_outcome == STOPPED) & (reference[1] == STOPPED) for reference in references])
         predicted = -np.outer(epsilon * (1.0 - 2.0 * fraction), sensitivity)
         weight = reduced.weight / reduced.weight.sum()
         stored = dict(length_ratio=epsilon, measured=measured, predicted=predicted, weight=weight,
-                      ad_measured=100.0 * measured @ weight, ad_predicted=100.0 * predicted @ weight)
+                      both_stop=both_stop, ad_measured=100.0 * measured @ weight,
+                      ad_predicted=100.0 * predicted @ weight)
         if cache:
             disk_cache.store(key, **stored)
     return stored
