@@ -83,7 +83,7 @@ def test_linear_gravity_bit_for_bit_the_default():
 
 @pytest.mark.parametrize("f", [0.2, 0.5])
 def test_map_symmetries_that_hold(f):
-    """φ₀ → −φ₀ holds for exact gravity; θ₀ = −90° ≡ +90° only for equal bodies (the grid integrates both)."""
+    """φ₀ → −φ₀ holds for exact gravity; θ₀ = −90° ≡ +90° only for equal bodies (else both rows are run)."""
     for lp0, tension in (STOPPING, (0.6, 0.4)):
         options = dict(step_deg=30, gravity="exact", length_ratio=0.03, mass_fraction=f)
         reduced = tetherlib.deployment_map(lp0, tension, **options)
@@ -95,7 +95,10 @@ def test_map_symmetries_that_hold(f):
 
 
 def test_flip_of_the_tether_swaps_the_bodies():
-    """θ₀ → θ₀ + 180° is r → −r (bodies swapped, f → 1 − f) then z → −z: θ₀ = −90° with f is θ₀ = +90° with 1 − f."""
+    """θ₀ → θ₀ + 180° is r → −r (bodies swapped, f → 1 − f), then z → −z.
+
+    So θ₀ = −90° with f is θ₀ = +90° with 1 − f and φ₀ reversed.
+    """
     options = dict(step_deg=30, use_symmetry=False, gravity="exact", length_ratio=0.04)
     one = tetherlib.deployment_map(*STOPPING, mass_fraction=0.2, **options)
     other = tetherlib.deployment_map(*STOPPING, mass_fraction=0.8, **options)

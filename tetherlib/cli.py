@@ -11,8 +11,14 @@ from . import __version__
 from ._validation import check_number, check_positive
 from .core.constants import INITIAL_LENGTH
 from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, GRAVITY, deployment_map
-from .parameters import (effective_mass, length_ratio, mass_fraction, orbital_rate, to_nondimensional,
-                         to_nondimensional_drag)
+from .parameters import (
+    effective_mass,
+    length_ratio,
+    mass_fraction,
+    orbital_rate,
+    to_nondimensional,
+    to_nondimensional_drag,
+)
 
 DESCRIPTION = """\
 Predict how far a tethered satellite deploys (Mantri, Mazzoleni & Padgett).

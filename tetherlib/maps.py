@@ -48,7 +48,8 @@ def check_options(rtol, atol, initial_length, max_steps, drag, formulation):
 
 
 GRAVITY = ("linear", "exact")
-"""``"linear"``: the paper's Hill (linearised) gravity, default; ``"exact"``: inverse-square gravity on each end body."""
+"""``"linear"``: the paper's Hill (linearised) gravity, default; ``"exact"``: inverse-square gravity on each
+end body."""
 
 
 def check_gravity(gravity, length_ratio, mass_fraction, formulation="cartesian"):
@@ -84,7 +85,11 @@ def model_arguments(cartesian, length_ratio=None, mass_fraction=None):
 
 
 def fold_holds(length_ratio=None, mass_fraction=None):
-    """Whether θ₀ = −90° ≡ +90° (r → −r) is a symmetry: always for linear gravity, for exact only if m_A = m_B."""
+    """Whether θ₀ = −90° ≡ +90° is a symmetry: always for linear gravity, for exact only if m_A = m_B.
+
+    θ₀ → θ₀ + 180° maps (x, y, z) to (−x, −y, z): r → −r, which swaps the end bodies (f → 1 − f),
+    then the mirror z → −z.
+    """
     return length_ratio is None or mass_fraction == 0.5
 
 
@@ -127,7 +132,8 @@ def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, m
     end_state = np.empty((n_sets * n_tasks, 6))
     deploy_many(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
                 task_pitch, task_roll, initial_length, rtol, atol, max_steps,
-                *model_arguments(cartesian, length_ratio, mass_fraction), event_checks, final_length, outcome, steps, final_time, end_state)
+                *model_arguments(cartesian, length_ratio, mass_fraction), event_checks,
+                final_length, outcome, steps, final_time, end_state)
     shape = (n_sets, n_tasks)
     return Integrated(final_length.reshape(shape), outcome.reshape(shape), steps.reshape(shape),
                       final_time.reshape(shape), end_state.reshape(shape + (6,)))
@@ -360,5 +366,6 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     steps = np.empty(count, dtype=np.int64)
     deploy_many(np.array([lp0]), np.array([tension]), np.array([drag]), np.zeros(count, dtype=np.int64),
                 np.deg2rad(pitch_deg), np.deg2rad(roll_deg), initial_length, rtol, atol, max_steps,
-                *model_arguments(cartesian, length_ratio, mass_fraction), 0, final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
+                *model_arguments(cartesian, length_ratio, mass_fraction), 0,
+                final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
     return final_length, outcome

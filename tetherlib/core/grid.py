@@ -11,7 +11,8 @@ exact symmetries of Eqs. (4)–(6) mean fewer trajectories need integrating:
 With a 5° step this leaves 36 × 19 = 684 distinct trajectories.
 
 With exact (inverse-square) gravity on unequal end bodies the second holds no
-more (r → −r swaps the bodies), only the first: ``reduce_grid(..., fold=False)``.
+more (θ → θ + π is r → −r, which swaps the bodies, then z → −z), only the first:
+``reduce_grid(..., fold=False)``.
 """
 
 from dataclasses import dataclass

@@ -525,3 +525,61 @@ def first_order_comparison(lp0, tension, fraction, step_deg, lengths_m, altitude
         if cache:
             disk_cache.store(key, **stored)
     return stored
+
+
+
+def rebound_thresholds(thresholds, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=0.1, refinements=6,
+                       longest_m=3000e3):
+    """The thresholds of :func:`mission_thresholds` measured with full N-body maps (:func:`rebound_map`).
+
+    The exact-gravity model keeps the centre of mass on its circle; for equal bodies the error it leaves
+    is of the same order, ε², as the one it measures, so each threshold is searched again with REBOUND:
+    starting at the exact-gravity length (or ``longest_m``), halving or doubling until the criterion
+    changes, then ``refinements`` bisections in log L_f.  NaN: the criterion does not hold at ``longest_m``.
+    Every REBOUND map is cached on disk.  Returns one dict per row: ``ad_length_m``, ``pfd_length_m``.
+    """
+    by_label = {c.label: c for c in paper_missions()}
+    found = []
+    for row in thresholds:
+        lp0, tension = by_label[row["label"]].nondimensional
+        linear = deployment_map(lp0, tension, step_deg)
+
+        def change(length):
+            final, outcome = rebound_map(lp0, tension, step_deg, length_ratio_of(altitude_m, length),
+                                         row["mass_fraction"])
+            return 100.0 * float(np.mean(final)) - linear.average_deployment, int(np.count_nonzero(
+                outcome != linear.outcome))
+
+        tests = {"ad_length_m": lambda c: abs(c[0]) > ad_pp, "pfd_length_m": lambda c: c[1] >= 1}
+        entry = {}
+        for name, holds in tests.items():
+            start = row[name] if math.isfinite(row[name]) else longest_m
+            low, high = None, None
+            length = min(start, longest_m)
+            for _ in range(12):
+                if holds(change(length)):
+                    high = length
+                    if low is not None or length <= 1e3:
+                        break
+                    length /= 2.0
+                else:
+                    low = length
+                    if high is not None or length >= longest_m:
+                        break
+                    length = min(2.0 * length, longest_m)
+            if high is None:
+                entry[name] = math.nan
+                continue
+            if low is None:
+                entry[name] = high
+                continue
+            a, b = math.log(low), math.log(high)
+            for _ in range(refinements):
+                middle = 0.5 * (a + b)
+                if holds(change(math.exp(middle))):
+                    b = middle
+                else:
+                    a = middle
+            entry[name] = math.exp(b)
+        found.append(entry)
+    return found
