@@ -33,6 +33,7 @@ from ..core.constants import INITIAL_LENGTH
 from ..core.stepper import FULL, STOPPED
 from ..maps import check_gravity, check_pair, deploy_attitudes, deployment_map
 from ..parameters import effective_mass
+from ..parameters import length_ratio as length_ratio_of  # ε = L_f/(R_e + h)
 
 CHECKPOINT = 0.05
 """Spacing in t̃ of the checkpoints at which the REBOUND run looks for the events."""
@@ -225,13 +226,6 @@ def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True)
 def fit_slope(x, y):
     """Slope of the least-squares line through (log x, log y)."""
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
-
-
-def length_ratio_of(altitude_m, length_m):
-    """ε = L_f/(R_e + h) with the library's Earth radius."""
-    from ..parameters import length_ratio
-
-    return length_ratio(altitude_m, length_m)
 
 
 def error_scaling(lp0, tension, pitch_deg, roll_deg, lengths_m, altitude_m, mass_fractions, rtol=1e-12,
