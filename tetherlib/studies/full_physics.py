@@ -366,6 +366,18 @@ def map_change(lp0, tension, step_deg, eps, fraction, linear=None):
             int(np.count_nonzero(exact.outcome != linear.outcome)))
 
 
+def _bisect_length(holds, low, high, refinements):
+    """The shortest length in [low, high] where ``holds`` (False at ``low``, True at ``high``): bisection in log."""
+    a, b = math.log(low), math.log(high)
+    for _ in range(refinements):
+        middle = 0.5 * (a + b)
+        if holds(math.exp(middle)):
+            b = middle
+        else:
+            a = middle
+    return math.exp(b)
+
+
 def length_threshold(lp0, tension, fraction, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=0.1,
                      lengths_m=None, refinements=8):
     """Shortest tether (L̃′₀, T̃₀ held) at which exact gravity moves AD by more than ``ad_pp`` or PFD by one IP.
@@ -400,14 +412,8 @@ def length_threshold(lp0, tension, fraction, step_deg=5.0, altitude_m=PAPER_ALTI
         if first == 0:
             result[name] = float(lengths_m[0])
             continue
-        low, high = math.log(lengths_m[first - 1]), math.log(lengths_m[first])
-        for _ in range(refinements):
-            middle = 0.5 * (low + high)
-            if holds(change(math.exp(middle))):
-                high = middle
-            else:
-                low = middle
-        result[name] = math.exp(high)
+        result[name] = _bisect_length(lambda length: holds(change(length)), lengths_m[first - 1],
+                                      lengths_m[first], refinements)
     return result
 
 
@@ -567,13 +573,6 @@ def rebound_thresholds(thresholds, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad
             if low is None:
                 entry[name] = high
                 continue
-            a, b = math.log(low), math.log(high)
-            for _ in range(refinements):
-                middle = 0.5 * (a + b)
-                if holds(change(math.exp(middle))):
-                    b = middle
-                else:
-                    a = middle
-            entry[name] = math.exp(b)
+            entry[name] = _bisect_length(lambda length: holds(change(length)), low, high, refinements)
         found.append(entry)
     return found
