@@ -18,3 +18,4 @@ parts:
       - file: book/09_design
       - file: book/10_dispersion
       - file: book/11_gravity
+      - file: book/12_duration

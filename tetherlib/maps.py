@@ -47,6 +47,22 @@ def check_options(rtol, atol, initial_length, max_steps, drag, formulation):
     return rtol, atol, initial_length, max_steps, drag, formulation == "cartesian"
 
 
+ENGINES = ("cpu", "cuda")
+"""``"cpu"``: numba's parallel loop (default); ``"cuda"``: the same kernels on an NVIDIA GPU, one thread
+per trajectory (:mod:`tetherlib.core.cuda`; needs ``numba-cuda`` and a GPU, or numba's simulator)."""
+
+
+def check_engine(engine):
+    """``engine`` if it is one of :data:`ENGINES` and can run here, else a one-line ``ValueError``."""
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "cuda":
+        from .core.cuda import check_cuda
+
+        check_cuda()
+    return engine
+
+
 GRAVITY = ("linear", "exact")
 """``"linear"``: the paper's Hill (linearised) gravity, default; ``"exact"``: inverse-square gravity on each
 end body."""
@@ -112,13 +128,13 @@ class Integrated(NamedTuple):
 
 
 def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, max_steps, cartesian=True,
-                      event_checks=0, length_ratio=None, mass_fraction=None):
+                      event_checks=0, length_ratio=None, mass_fraction=None, engine="cpu"):
     """Run every distinct trajectory of ``reduced`` for every parameter set.
 
     ``lp0``, ``tension``, ``drag`` are equal-length arrays (one entry per parameter
     set).  ``length_ratio``, ``mass_fraction`` (checked by :func:`check_gravity`) select exact
-    gravity; None, the default, the paper's linear gravity.  Returns an :class:`Integrated`
-    whose arrays have shape ``(n_sets, n_tasks)``.
+    gravity; None, the default, the paper's linear gravity.  ``engine`` is one of :data:`ENGINES`
+    (checked by the caller).  Returns an :class:`Integrated` whose arrays have shape ``(n_sets, n_tasks)``.
     """
     n_sets = lp0.size
     n_tasks = reduced.task_pitch_deg.size
@@ -130,10 +146,13 @@ def integrate_reduced(lp0, tension, drag, reduced, initial_length, rtol, atol, m
     steps = np.empty(n_sets * n_tasks, dtype=np.int64)
     final_time = np.empty(n_sets * n_tasks)
     end_state = np.empty((n_sets * n_tasks, 6))
-    deploy_many(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
-                task_pitch, task_roll, initial_length, rtol, atol, max_steps,
-                *model_arguments(cartesian, length_ratio, mass_fraction), event_checks,
-                final_length, outcome, steps, final_time, end_state)
+    kernel = deploy_many
+    if engine == "cuda":
+        from .core.cuda import deploy_many_cuda as kernel
+    kernel(lp0.astype(float), tension.astype(float), drag.astype(float), task_parameter,
+           task_pitch, task_roll, initial_length, rtol, atol, max_steps,
+           *model_arguments(cartesian, length_ratio, mass_fraction), event_checks, final_length, outcome, steps,
+           final_time, end_state)
     shape = (n_sets, n_tasks)
     return Integrated(final_length.reshape(shape), outcome.reshape(shape), steps.reshape(shape),
                       final_time.reshape(shape), end_state.reshape(shape + (6,)))
@@ -263,7 +282,7 @@ class DeploymentMap:
 def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
                    drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
                    use_symmetry=True, formulation="cartesian", gravity="linear", length_ratio=None,
-                   mass_fraction=None):
+                   mass_fraction=None, engine="cpu"):
     """Deployment over the grid of initial positions for one (L̃′₀, T̃₀) (Figs. 3–11).
 
     Parameters
@@ -299,6 +318,9 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
     mass_fraction : float
         m_A/(m_A + m_B), in (0, 1), of the body A at the +e end (the end the attitude vector
         points to); exact gravity only.
+    engine : {"cpu", "cuda"}
+        Where the trajectories are integrated (:data:`ENGINES`): the CPU cores, or an NVIDIA GPU
+        running the same kernel source (final lengths equal to rounding, not bit for bit).
 
     Returns
     -------
@@ -308,12 +330,13 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
     length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
+    engine = check_engine(engine)
     angles = attitude_grid(step_deg)
     reduced = reduce_grid(angles, angles, use_symmetry=bool(use_symmetry),
                           fold=fold_holds(length_ratio, mass_fraction))
     run = integrate_reduced(
         np.array([lp0]), np.array([tension]), np.array([drag]), reduced, initial_length, rtol, atol, max_steps,
-        cartesian, 0, length_ratio, mass_fraction)
+        cartesian, 0, length_ratio, mass_fraction, engine=engine)
     source = reduced.source
     mirrored = reduced.task_roll_deg[source] != angles[None, :]
     folded = reduced.task_pitch_deg[source] != angles[:, None]

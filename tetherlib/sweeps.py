@@ -22,6 +22,7 @@ from .maps import (
     DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
     attitude_grid,
+    check_engine,
     check_gravity,
     check_options,
     fold_holds,
@@ -29,6 +30,8 @@ from .maps import (
 )
 
 TRAJECTORIES_PER_CHUNK = 60_000
+CUDA_TRAJECTORIES_PER_CHUNK = 4_000_000
+"""Trajectories per kernel launch with ``engine="cuda"`` (a GPU needs ~10⁶ threads in flight)."""
 
 
 @dataclass(frozen=True)
@@ -116,7 +119,7 @@ def log_values(low, high, count):
 def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
           formulation="cartesian", keep_maps=False, progress=True, cache=True, gravity="linear",
-          length_ratio=None, mass_fraction=None):
+          length_ratio=None, mass_fraction=None, engine="cpu"):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -133,6 +136,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         Show a tqdm progress bar.
     cache : bool
         Read/write the on-disk cache (:mod:`tetherlib.cache`).
+    engine : {"cpu", "cuda"}
+        As for :func:`tetherlib.deployment_map` (``"cuda"`` is recorded in ``settings`` and the cache key).
 
     Returns
     -------
@@ -143,11 +148,14 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
         rtol, atol, initial_length, max_steps, drag, formulation)
     length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
+    engine = check_engine(engine)
     angles = attitude_grid(step_deg)
     settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
                     initial_length=initial_length, formulation=formulation, max_steps=max_steps)
     if gravity != "linear":  # the linear key is unchanged, so existing caches stay valid
         settings.update(gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction)
+    if engine != "cpu":  # equal to rounding, not bit for bit: its own key (the CPU key is unchanged)
+        settings.update(engine=engine)
     key = disk_cache.cache_key("sweep", lp0=lp0_values, tension=tension_values, keep_maps=bool(keep_maps),
                                **settings)
     if cache:
@@ -166,14 +174,15 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     failed = np.empty(n_sets, dtype=np.int64)
     mean_steps = np.empty(n_sets)
     maps = np.empty((n_sets,) + reduced.source.shape) if keep_maps else None
-    chunk = max(1, TRAJECTORIES_PER_CHUNK // n_tasks)
+    chunk = max(1, (CUDA_TRAJECTORIES_PER_CHUNK if engine == "cuda" else TRAJECTORIES_PER_CHUNK) // n_tasks)
     with tqdm(total=n_sets, desc="sweep (L'0, T0) pairs", unit="pair", disable=not progress) as bar:
         for start in range(0, n_sets, chunk):
             part = slice(start, min(start + chunk, n_sets))
             lp0_part = lp0_flat[part]
             final, outcome, steps = integrate_reduced(
                 lp0_part, tension_flat[part], np.full(lp0_part.size, drag), reduced,
-                initial_length, rtol, atol, max_steps, cartesian, 0, length_ratio, mass_fraction)[:3]
+                initial_length, rtol, atol, max_steps, cartesian, 0, length_ratio, mass_fraction,
+                engine=engine)[:3]
             failed_here = (outcome == FAILED) @ reduced.weight
             average[part] = np.where(failed_here > 0, np.nan, 100.0 * (np.nan_to_num(final) @ weight) / total)
             full[part] = np.where(failed_here > 0, np.nan, 100.0 * ((outcome == FULL) @ weight) / total)
