@@ -64,7 +64,8 @@ def check_engine(engine):
 
 
 GRAVITY = ("linear", "exact")
-"""``"linear"``: the paper's Hill (linearised) gravity, default; ``"exact"``: inverse-square gravity on each end body."""
+"""``"linear"``: the paper's Hill (linearised) gravity, default; ``"exact"``: inverse-square gravity on each
+end body."""
 
 
 def check_gravity(gravity, length_ratio, mass_fraction, formulation="cartesian"):
@@ -100,7 +101,11 @@ def model_arguments(cartesian, length_ratio=None, mass_fraction=None):
 
 
 def fold_holds(length_ratio=None, mass_fraction=None):
-    """Whether θ₀ = −90° ≡ +90° (r → −r) is a symmetry: always for linear gravity, for exact only if m_A = m_B."""
+    """Whether θ₀ = −90° ≡ +90° is a symmetry: always for linear gravity, for exact only if m_A = m_B.
+
+    θ₀ → θ₀ + 180° maps (x, y, z) to (−x, −y, z): r → −r, which swaps the end bodies (f → 1 − f),
+    then the mirror z → −z.
+    """
     return length_ratio is None or mass_fraction == 0.5
 
 
@@ -384,5 +389,6 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     steps = np.empty(count, dtype=np.int64)
     deploy_many(np.array([lp0]), np.array([tension]), np.array([drag]), np.zeros(count, dtype=np.int64),
                 np.deg2rad(pitch_deg), np.deg2rad(roll_deg), initial_length, rtol, atol, max_steps,
-                *model_arguments(cartesian, length_ratio, mass_fraction), 0, final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
+                *model_arguments(cartesian, length_ratio, mass_fraction), 0,
+                final_length, outcome, steps, np.empty(count), np.empty((count, 6)))
     return final_length, outcome
