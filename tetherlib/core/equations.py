@@ -49,7 +49,7 @@ EXACT = 2
 _POLE_COS = 1e-15
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rhs(state, tension, drag):
     """Right-hand side of Eqs. (4)–(6): derivative of ``(L, L', θ, θ', φ, φ')``.
 
@@ -85,7 +85,7 @@ def rhs(state, tension, drag):
     return (length_rate, length_acc, pitch_rate, pitch_acc, roll_rate, roll_acc)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rhs_cartesian(state, tension, drag):
     """Right-hand side of the model in rotating-frame Cartesian coordinates ``(x, y, z, x', y', z')``.
 
@@ -98,7 +98,7 @@ def rhs_cartesian(state, tension, drag):
     return (vx, vy, vz, 2.0 * vy + 3.0 * x - pull * x, -2.0 * vx - pull * y, -z - pull * z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _inverse_cube_excess(ux, uy, uz):
     """|x̂ + u|⁻³ − 1 without cancellation for small u: −q (1 + w + w²) / ((1 + w) w³), w = √(1 + q)."""
     q = ux * (2.0 + ux) + uy * uy + uz * uz
@@ -106,7 +106,7 @@ def _inverse_cube_excess(ux, uy, uz):
     return -q * (1.0 + w + w * w) / ((1.0 + w) * w * w * w)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rhs_exact(state, tension, drag, length_ratio, mass_fraction):
     """Right-hand side with each end body in inverse-square gravity, state ``(x, y, z, x', y', z')``.
 
@@ -172,7 +172,7 @@ def jacobi_integral_exact(state, tension, length_ratio, mass_fraction):
             + tension * math.sqrt(x * x + y * y + z * z))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cartesian_from_spherical(state):
     """``(L, L', θ, θ', φ, φ')`` → ``(x, y, z, x', y', z')`` with r = L (cos θ cos φ, sin θ cos φ, sin φ)."""
     length, length_rate, pitch, pitch_rate, roll, roll_rate = state
