@@ -24,6 +24,7 @@ REBOUND is imported here only (studies may depend on it; the library does not).
 """
 
 import math
+import os
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -191,10 +192,51 @@ def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fractio
     return math.nan, FAILED, max_time
 
 
+_POOL = None
+
+
+def _rebound_many(args):
+    lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, options = args
+    return [rebound_deploy(lp0, tension, p, r, length_ratio, mass_fraction, **options)
+            for p, r in zip(pitch_deg, roll_deg)]
+
+
+def _pool():
+    """Worker processes for REBOUND maps (spawned: the parent's numba threads are never forked)."""
+    global _POOL
+    if _POOL is None:
+        import atexit
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        _POOL = ProcessPoolExecutor(max_workers=os.cpu_count() or 1,
+                                    mp_context=multiprocessing.get_context("spawn"))
+        atexit.register(_POOL.shutdown)
+    return _POOL
+
+
 def rebound_attitudes(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, **options):
-    """:func:`rebound_deploy` for each IP of two equal-length arrays: (final_length, outcome, final_time)."""
-    runs = [rebound_deploy(lp0, tension, p, r, length_ratio, mass_fraction, **options)
-            for p, r in zip(np.atleast_1d(pitch_deg), np.atleast_1d(roll_deg))]
+    """:func:`rebound_deploy` for each IP of two equal-length arrays: (final_length, outcome, final_time).
+
+    Each IP is one independent REBOUND run; more than a few go to worker processes, one per core.
+    """
+    global _POOL
+    pitch_deg, roll_deg = np.atleast_1d(pitch_deg), np.atleast_1d(roll_deg)
+    workers = os.cpu_count() or 1
+    runs = None
+    if workers > 1 and pitch_deg.size >= 32 and _POOL is not False:
+        from concurrent.futures.process import BrokenProcessPool
+
+        parts = np.array_split(np.arange(pitch_deg.size), 4 * workers)
+        jobs = [(lp0, tension, pitch_deg[i], roll_deg[i], length_ratio, mass_fraction, options) for i in parts]
+        try:
+            runs = [run for chunk in _pool().map(_rebound_many, jobs) for run in chunk]
+        except BrokenProcessPool:
+            # Spawned workers re-import the main script; one without an ``if __name__ == "__main__":``
+            # guard cannot start them.  Run in this process from now on.
+            _POOL = False
+    if runs is None:
+        runs = _rebound_many((lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, options))
     final_length, outcome, final_time = (np.array(column) for column in zip(*runs))
     return final_length, outcome.astype(np.int8), final_time
 
