@@ -38,7 +38,7 @@ needs_simulator = pytest.mark.skipif(not SIMULATOR, reason="runs under NUMBA_ENA
 TOLERANCE = 1e-9
 """Largest difference in final length per IP allowed between the engines (the issue's figure)."""
 
-# (lp0, tension, options): pairs whose 30° maps mix full and stopped deployments, one with friction
+# (lp0, tension, options): pairs whose 45° maps mix full and stopped deployments, one with friction
 # growing with speed, one in the paper's spherical form of the equations, one with exact gravity.
 CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 0.3, {"formulation": "spherical"}),
          (1.2, 0.3, {"gravity": "exact", "length_ratio": 0.05, "mass_fraction": 0.3})]
@@ -63,8 +63,9 @@ def test_under_the_simulator():
 @needs_simulator
 @pytest.mark.parametrize("lp0, tension, options", CASES)
 def test_sim_map_equals_cpu(lp0, tension, options):
-    cpu = deployment_map(lp0, tension, step_deg=30, **options)
-    cuda = deployment_map(lp0, tension, step_deg=30, engine="cuda", **options)
+    # The simulator runs every device function as Python: coarse grids and rtol 1e-6 keep it to seconds.
+    cpu = deployment_map(lp0, tension, step_deg=45, rtol=1e-6, atol=1e-9, **options)
+    cuda = deployment_map(lp0, tension, step_deg=45, rtol=1e-6, atol=1e-9, engine="cuda", **options)
     assert 0 < cpu.full_count < cpu.count  # the cases mix both outcomes
     np.testing.assert_array_equal(cuda.outcome, cpu.outcome)
     assert np.max(np.abs(cuda.final_length - cpu.final_length)) <= TOLERANCE
@@ -75,7 +76,7 @@ def test_sim_map_equals_cpu(lp0, tension, options):
 @needs_simulator
 def test_sim_sampled_event_detector_equals_cpu():
     """The ``event_checks ≥ 1`` path (``ode45``-like detectors, used by the studies) on the device."""
-    reduced = reduce_grid(tetherlib.attitude_grid(30), tetherlib.attitude_grid(30))
+    reduced = reduce_grid(tetherlib.attitude_grid(45), tetherlib.attitude_grid(45))
     args = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), np.zeros(2), reduced, 1e-5, 1e-6, 1e-9, 100_000)
     for checks in (1, 3):
         cpu = integrate_reduced(*args, event_checks=checks)
@@ -97,7 +98,8 @@ def test_sim_sweep_equals_cpu():
 
 @needs_simulator
 def test_sim_cli_engine_cuda_prints_the_cpu_report(capsys):
-    command = ["map", "--lp0", "1.8332", "--tension", "2.1891", "--step-deg", "30", "--json"]
+    command = ["map", "--lp0", "1.8332", "--tension", "2.1891", "--step-deg", "45", "--rtol", "1e-6", "--atol", "1e-9",
+               "--json"]
     assert cli.main(command) == 0
     cpu = json.loads(capsys.readouterr().out)
     assert cli.main(command + ["--engine", "cuda"]) == 0
