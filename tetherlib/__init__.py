@@ -9,7 +9,8 @@ Three floors, each importing only from the floors below it:
 * the library, at the package top — the validated public API a mission designer
   imports: nondimensional parameters (:mod:`~tetherlib.parameters`), maps
   (:mod:`~tetherlib.maps`), trajectories (:mod:`~tetherlib.trajectory`), sweeps
-  and their cache (:mod:`~tetherlib.sweeps`, :mod:`~tetherlib.cache`), the
+  and their cache (:mod:`~tetherlib.sweeps`, :mod:`~tetherlib.cache`; on a Dask
+  cluster: :mod:`~tetherlib.distributed`), the
   full-deployment law (:mod:`~tetherlib.full_deployment`), the design tool
   (:mod:`~tetherlib.design`), plotting (:mod:`~tetherlib.plotting`) and the CLI
   (:mod:`~tetherlib.cli`).

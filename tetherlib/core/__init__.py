@@ -2,11 +2,11 @@
 
 * :mod:`~tetherlib.core.constants` — physical constants and the default L̃(0);
 * :mod:`~tetherlib.core.equations` — the equations of motion (Eqs. 4–6 and their
-  rotating-frame Cartesian form) and the Jacobi integral;
+  rotating-frame Cartesian form, exact inverse-square gravity) and the Jacobi integral;
 * :mod:`~tetherlib.core.stepper` — Dormand–Prince 5(4) with terminal events located
   on its dense output;
 * :mod:`~tetherlib.core.grid` — the grid of initial positions and its symmetries;
-* :mod:`~tetherlib.core.batch` — many trajectories in parallel (``prange``).
+* :mod:`~tetherlib.core.batch` — many trajectories in parallel (``prange``);
 * :mod:`~tetherlib.core.cuda` — the same kernels rebuilt for numba.cuda (``engine="cuda"``).
 
 Nothing here imports the rest of tetherlib; the validated API is at the package top.
