@@ -7,10 +7,17 @@ wall and CPU seconds (the CPU figure is less disturbed by other jobs on the mach
 one cold run records where the compile time goes: the CPU seconds of each numba function's
 own compilation (callees excluded) and of LLVM.  ``--source`` imports tetherlib from another
 checkout (e.g. ``git worktree add /tmp/before <commit>``) to compare.
+
+``--instructions`` counts instead the machine instructions of one cold start (and of numba's own
+start: its import and a one-line function), under valgrind's callgrind (about 5 minutes each; valgrind
+is a Debian package, not installed by ``make``).  Unlike CPU seconds, the count does not move when
+other jobs share the machine, so it compares two versions on a busy or virtual machine.
 """
 
 import argparse
 import os
+import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -66,6 +73,47 @@ for name, seconds in own.most_common():
 """
 
 
+BASELINE = """
+import numba
+numba.njit(lambda x: x + 1.0)(1.0)
+"""
+
+COLD = """
+import tetherlib
+tetherlib.deployment_map(1.8332, 2.1891)
+"""
+
+
+def instructions(code, env, cwd):
+    """{shared object: instructions} of running ``code`` under callgrind, and the total."""
+    with tempfile.TemporaryDirectory(prefix="callgrind-") as folder:
+        profile = os.path.join(folder, "callgrind.out")
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={profile}", sys.executable, "-c", code],
+                       env=env, cwd=cwd, capture_output=True, text=True, check=True)
+        report = subprocess.run(["callgrind_annotate", "--threshold=100", profile], capture_output=True, text=True,
+                                check=True).stdout
+    total = int(re.search(r"([\d,]+)\s+\(?[\d.%]*\)?\s*PROGRAM TOTALS", report).group(1).replace(",", ""))
+    by_object = {}
+    for line in report.splitlines():
+        if (match := re.match(r"\s*([\d,]+)\s.*\[(.+)\]\s*$", line)):
+            name = os.path.basename(match.group(2))
+            by_object[name] = by_object.get(name, 0) + int(match.group(1).replace(",", ""))
+    return total, by_object
+
+
+def count_instructions(env, cwd):
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        sys.exit("--instructions needs valgrind (Debian: apt install valgrind)")
+    print("instructions (callgrind), 10⁹:", flush=True)
+    for label, code in (("numba's own start (import, one tiny function)", BASELINE),
+                        ("cold start: import tetherlib + first default map", COLD)):
+        with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
+            total, by_object = instructions(code, dict(env, NUMBA_CACHE_DIR=cache), cwd)
+        python = sum(n for name, n in by_object.items() if name.startswith("libpython"))
+        llvm = by_object.get("libllvmlite.so", 0)
+        print(f"  {label}: {total / 1e9:.2f} (Python {python / 1e9:.2f}, LLVM {llvm / 1e9:.2f})", flush=True)
+
+
 def run(code, env, cwd):
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True,
                          check=True)
@@ -76,6 +124,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--source", help="a checkout whose tetherlib to import instead of this one")
+    parser.add_argument("--instructions", action="store_true",
+                        help="count the instructions of one cold start under valgrind instead (about 10 min)")
     args = parser.parse_args()
     env = dict(os.environ)
     cwd = None
@@ -83,6 +133,9 @@ def main():
         cwd = env["PYTHONPATH"] = os.path.abspath(args.source)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; tetherlib from "
           f"{args.source or 'this checkout'}")
+    if args.instructions:
+        count_instructions(env, cwd)
+        return
     for _ in range(args.repeats):
         with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
             env["NUMBA_CACHE_DIR"] = cache

@@ -27,17 +27,18 @@ from numba import njit, types
 from .equations import (EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical, rhs, rhs_cartesian, rhs_exact,
                         rhs_massive)
 
-# Compile time (issues 12 and 15): every numba function costs 0.06–0.3 s to compile however small
-# it is, so the stepper's arithmetic on 6-tuples (stage sums, error norm, finiteness, the event
-# slopes) is written out component by component inside the function that needs it, in the very
-# order of operations the former helpers used (same bits), and the event search is one function.
-# LLVM would have inlined the helpers anyway: the machine code is the same.  The functions called
-# with a constant index carry an explicit signature: without one numba compiles a specialisation
-# per constant (Literal[int]).
+# Compile time (issues 12, 15): numba's cost grows with the statements it types and lowers, plus about
+# 0.03 s per function.  The stepper's arithmetic on 6-tuples (stage sums, error estimate, dense output)
+# is therefore chains of two helpers shared by all of it, :func:`_times` (a·k) and :func:`_plus_times`
+# (s + a·k), each compiled once, in the tableau's order: the very operations, in the very order, of the
+# sums written out component by component (same bits; LLVM inlines the helpers, so the machine code is the
+# same too), with half the statements: a cold start takes 27 % fewer instructions than with the sums
+# written out (README, "First run").  The functions called with a constant index carry an explicit
+# signature: without one numba compiles a specialisation per constant (Literal[int]).
 _INTERNAL = {"cache": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 """Options of the kernels called only from other kernels: no wrappers for calls from Python (less to compile)."""
 _STATE = types.UniTuple(types.float64, 6)
-_DENSE = types.UniTuple(types.UniTuple(types.float64, 4), 6)
+_DENSE = types.UniTuple(_STATE, 4)
 
 STOPPED = 0
 """Outcome code: deployment stopped at L′ = 0 before L = 1."""
@@ -112,26 +113,45 @@ RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MAS
 
 
 @njit(**_INTERNAL)
+def _times(a, k):
+    """a·k for a 6-tuple k."""
+    return (a * k[0], a * k[1], a * k[2], a * k[3], a * k[4], a * k[5])
+
+
+@njit(**_INTERNAL)
+def _plus_times(s, a, k):
+    """s + a·k for 6-tuples s, k (the stage sums are chains of these, in the tableau's order)."""
+    return (s[0] + a * k[0], s[1] + a * k[1], s[2] + a * k[2], s[3] + a * k[3], s[4] + a * k[4], s[5] + a * k[5])
+
+
+@njit(**_INTERNAL)
+def _rms_norm(v, a, b, rtol, atol):
+    """√(Σ (v_i / s_i)² / 6), s_i = atol + rtol·max(|a_i|, |b_i|): SciPy's error norm (a = b in the initial step)."""
+    total = 0.0
+    for i in range(6):
+        ratio = v[i] / (atol + rtol * max(abs(a[i]), abs(b[i])))
+        total += ratio * ratio
+    return math.sqrt(total / 6.0)
+
+
+@njit(**_INTERNAL)
+def _all_finite(a, b):
+    """Whether every component of the 6-tuples ``a`` and ``b`` is finite."""
+    finite = True
+    for i in range(6):
+        finite = finite & math.isfinite(a[i]) & math.isfinite(b[i])
+    return finite
+
+
+@njit(**_INTERNAL)
 def initial_step(state, derivative, tension, drag, rtol, atol, model, length_ratio, mass_fraction,
                  tether_mass):
     """Hairer's starting step size for a 5(4) pair (as SciPy's ``select_initial_step``)."""
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(6):
-        scale = atol + abs(state[i]) * rtol
-        d0 += (state[i] / scale) ** 2
-        d1 += (derivative[i] / scale) ** 2
-    d0 = math.sqrt(d0 / 6.0)
-    d1 = math.sqrt(d1 / 6.0)
+    d0 = _rms_norm(state, state, state, rtol, atol)
+    d1 = _rms_norm(derivative, state, state, rtol, atol)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    probe = _f((state[0] + h0 * derivative[0], state[1] + h0 * derivative[1], state[2] + h0 * derivative[2],
-                state[3] + h0 * derivative[3], state[4] + h0 * derivative[4], state[5] + h0 * derivative[5]),
-               tension, drag, model, length_ratio, mass_fraction, tether_mass)
-    d2 = 0.0
-    for i in range(6):
-        scale = atol + abs(state[i]) * rtol
-        d2 += ((probe[i] - derivative[i]) / scale) ** 2
-    d2 = math.sqrt(d2 / 6.0) / h0
+    probe = _f(_plus_times(state, h0, derivative), tension, drag, model, length_ratio, mass_fraction, tether_mass)
+    d2 = _rms_norm(_plus_times(probe, -1.0, derivative), state, state, rtol, atol) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -139,27 +159,18 @@ def initial_step(state, derivative, tension, drag, rtol, atol, model, length_rat
     return min(100.0 * h0, h1)
 
 
-@njit(types.UniTuple(types.float64, 4)(types.float64, _STATE, _STATE, _STATE, _STATE, _STATE, _STATE, types.int64),
-      **_INTERNAL)
-def _dense_component(h, k1, k3, k4, k5, k6, k7, i):
-    """h Σ_i k_i P_ij for component ``i`` of the state: the polynomial's 4 coefficients."""
-    q0 = h * (P1[0] * k1[i] + P3[0] * k3[i] + P4[0] * k4[i] + P5[0] * k5[i] + P6[0] * k6[i] + P7[0] * k7[i])
-    q1 = h * (P1[1] * k1[i] + P3[1] * k3[i] + P4[1] * k4[i] + P5[1] * k5[i] + P6[1] * k6[i] + P7[1] * k7[i])
-    q2 = h * (P1[2] * k1[i] + P3[2] * k3[i] + P4[2] * k4[i] + P5[2] * k5[i] + P6[2] * k6[i] + P7[2] * k7[i])
-    q3 = h * (P1[3] * k1[i] + P3[3] * k3[i] + P4[3] * k4[i] + P5[3] * k5[i] + P6[3] * k6[i] + P7[3] * k7[i])
-    return (q0, q1, q2, q3)
+@njit(**_INTERNAL)
+def _dense_coefficients(h, k1, k3, k4, k5, k6, k7, p1, p3, p4, p5, p6, p7):
+    """h Σ_i p_i k_i (p = column j of P): the 6-tuple of the coefficients of σ^(j+1) in the continuous extension."""
+    return _times(h, _plus_times(_plus_times(_plus_times(_plus_times(_plus_times(
+        _times(p1, k1), p3, k3), p4, k4), p5, k5), p6, k6), p7, k7))
 
 
 @njit(**_INTERNAL)
 def _dense_state(y, q, sigma):
-    """The continuous extension at t + σh (``q`` holds one coefficient 4-tuple per component)."""
-    q0, q1, q2, q3, q4, q5 = q
-    return (y[0] + sigma * (q0[0] + sigma * (q0[1] + sigma * (q0[2] + sigma * q0[3]))),
-            y[1] + sigma * (q1[0] + sigma * (q1[1] + sigma * (q1[2] + sigma * q1[3]))),
-            y[2] + sigma * (q2[0] + sigma * (q2[1] + sigma * (q2[2] + sigma * q2[3]))),
-            y[3] + sigma * (q3[0] + sigma * (q3[1] + sigma * (q3[2] + sigma * q3[3]))),
-            y[4] + sigma * (q4[0] + sigma * (q4[1] + sigma * (q4[2] + sigma * q4[3]))),
-            y[5] + sigma * (q5[0] + sigma * (q5[1] + sigma * (q5[2] + sigma * q5[3]))))
+    """The continuous extension at t + σh (``q``: the four coefficient 6-tuples, :func:`_dense_coefficients`)."""
+    q0, q1, q2, q3 = q
+    return _plus_times(y, sigma, _plus_times(q0, sigma, _plus_times(q1, sigma, _plus_times(q2, sigma, q3))))
 
 
 @njit(types.float64(_STATE, types.int64, types.boolean), **_INTERNAL)
@@ -215,13 +226,16 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
     of such detectors (:mod:`tetherlib.studies.tolerance`, `…stop_detection`, `…attitude_step` and
     `…initial_length`); the library itself searches every step.
     """
-    q = (_dense_component(h, k1, k3, k4, k5, k6, k7, 0), _dense_component(h, k1, k3, k4, k5, k6, k7, 1),
-         _dense_component(h, k1, k3, k4, k5, k6, k7, 2), _dense_component(h, k1, k3, k4, k5, k6, k7, 3),
-         _dense_component(h, k1, k3, k4, k5, k6, k7, 4), _dense_component(h, k1, k3, k4, k5, k6, k7, 5))
-    sigma, outcome = 2.0, STOPPED
+    q = (_dense_coefficients(h, k1, k3, k4, k5, k6, k7, P1[0], P3[0], P4[0], P5[0], P6[0], P7[0]),
+         _dense_coefficients(h, k1, k3, k4, k5, k6, k7, P1[1], P3[1], P4[1], P5[1], P6[1], P7[1]),
+         _dense_coefficients(h, k1, k3, k4, k5, k6, k7, P1[2], P3[2], P4[2], P5[2], P6[2], P7[2]),
+         _dense_coefficients(h, k1, k3, k4, k5, k6, k7, P1[3], P3[3], P4[3], P5[3], P6[3], P7[3]))
+    # The stop is sought on [0, 1] cut into `checks` equal parts, the sign of the L′-signed quantity compared
+    # at their ends; the library (checks = 0) takes one part, [0, σ_low], σ_low = 1 or where a dip is lowest.
+    parts, last, rate_last = checks, 1.0, rate_new
     if checks == 0:
-        bracket, rate_low = 1.0, rate_new
-        if dip:  # (σ, value) of the smallest L′-signed quantity on the step
+        parts = 1
+        if dip:  # golden-section search for (σ, value) of the smallest L′-signed quantity on the step
             ratio = 0.6180339887498949
             a, b = 0.0, 1.0
             c, d = b - ratio * (b - a), a + ratio * (b - a)
@@ -236,33 +250,27 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
                     a, c, fc = c, d, fd
                     d = a + ratio * (b - a)
                     fd = _event_value(_dense_state(y, q, d), 0, cartesian)
-            bracket, rate_low = (c, fc) if fc < fd else (d, fd)
-        if rate_low <= 0.0:
-            stop = _crossing(y, q, 0, cartesian, 0.0, bracket, _event_value(y, 0, cartesian), rate_low)
+            last, rate_last = (c, fc) if fc < fd else (d, fd)
+    excess_start = _event_value(y, 1, cartesian)
+    sigma, outcome = 2.0, STOPPED
+    left, rate_left = 0.0, _event_value(y, 0, cartesian)
+    for j in range(1, parts + 1):
+        if j == parts:
+            right, rate = last, rate_last
+        else:
+            right = j / parts
+            rate = _event_value(_dense_state(y, q, right), 0, cartesian)
+        if rate <= 0.0:
+            stop = _crossing(y, q, 0, cartesian, left, right, rate_left, rate)
             excess = _event_value(_dense_state(y, q, stop), 1, cartesian)
             if excess < 0.0:
                 sigma, outcome = stop, STOPPED
             else:  # L grows until L′ = 0, so L = 1 before the stop is one crossing in [0, stop]
-                sigma, outcome = _crossing(y, q, 1, cartesian, 0.0, stop, _event_value(y, 1, cartesian), excess), FULL
-        elif excess_new >= 0.0:
-            sigma, outcome = _crossing(y, q, 1, cartesian, 0.0, 1.0, _event_value(y, 1, cartesian), excess_new), FULL
-    else:
-        left_sigma, left_rate = 0.0, _event_value(y, 0, cartesian)
-        for j in range(1, checks + 1):
-            right = j / checks
-            rate = rate_new if j == checks else _event_value(_dense_state(y, q, right), 0, cartesian)
-            if rate <= 0.0:
-                stop = _crossing(y, q, 0, cartesian, left_sigma, right, left_rate, rate)
-                excess = _event_value(_dense_state(y, q, stop), 1, cartesian)
-                if excess < 0.0:
-                    sigma, outcome = stop, STOPPED
-                else:
-                    sigma, outcome = _crossing(y, q, 1, cartesian, 0.0, stop, _event_value(y, 1, cartesian),
-                                               excess), FULL
-                break
-            left_sigma, left_rate = right, rate
-        if sigma > 1.0 and excess_new >= 0.0:
-            sigma, outcome = _crossing(y, q, 1, cartesian, 0.0, 1.0, _event_value(y, 1, cartesian), excess_new), FULL
+                sigma, outcome = _crossing(y, q, 1, cartesian, 0.0, stop, excess_start, excess), FULL
+            break
+        left, rate_left = right, rate
+    if sigma > 1.0 and excess_new >= 0.0:
+        sigma, outcome = _crossing(y, q, 1, cartesian, 0.0, 1.0, excess_start, excess_new), FULL
     if sigma > 1.0:
         return sigma, outcome, y
     return sigma, outcome, _dense_state(y, q, sigma)
@@ -340,53 +348,25 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     for _ in range(max_steps):
         if h <= 10.0 * 2.220446049250313e-16 * max(abs(t), 1e-300) or not math.isfinite(h):
             break
-        # The stages, written out per component (the sums in the order of the tableau's rows).
-        step = h * A21
-        k2 = _f((y[0] + step * k1[0], y[1] + step * k1[1], y[2] + step * k1[2],
-                 y[3] + step * k1[3], y[4] + step * k1[4], y[5] + step * k1[5]),
+        # The stages: y + h Σ_j a_ij k_j, the sum in the order of the tableau's row.
+        k2 = _f(_plus_times(y, h * A21, k1), tension, drag, model, length_ratio, mass_fraction, tether_mass)
+        k3 = _f(_plus_times(y, h, _plus_times(_times(A31, k1), A32, k2)),
                 tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        k3 = _f((y[0] + h * (A31 * k1[0] + A32 * k2[0]), y[1] + h * (A31 * k1[1] + A32 * k2[1]),
-                 y[2] + h * (A31 * k1[2] + A32 * k2[2]), y[3] + h * (A31 * k1[3] + A32 * k2[3]),
-                 y[4] + h * (A31 * k1[4] + A32 * k2[4]), y[5] + h * (A31 * k1[5] + A32 * k2[5])),
+        k4 = _f(_plus_times(y, h, _plus_times(_plus_times(_times(A41, k1), A42, k2), A43, k3)),
                 tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        k4 = _f((y[0] + h * (A41 * k1[0] + A42 * k2[0] + A43 * k3[0]),
-                 y[1] + h * (A41 * k1[1] + A42 * k2[1] + A43 * k3[1]),
-                 y[2] + h * (A41 * k1[2] + A42 * k2[2] + A43 * k3[2]),
-                 y[3] + h * (A41 * k1[3] + A42 * k2[3] + A43 * k3[3]),
-                 y[4] + h * (A41 * k1[4] + A42 * k2[4] + A43 * k3[4]),
-                 y[5] + h * (A41 * k1[5] + A42 * k2[5] + A43 * k3[5])),
+        k5 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_times(A51, k1), A52, k2), A53, k3), A54, k4)),
                 tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        k5 = _f((y[0] + h * (A51 * k1[0] + A52 * k2[0] + A53 * k3[0] + A54 * k4[0]),
-                 y[1] + h * (A51 * k1[1] + A52 * k2[1] + A53 * k3[1] + A54 * k4[1]),
-                 y[2] + h * (A51 * k1[2] + A52 * k2[2] + A53 * k3[2] + A54 * k4[2]),
-                 y[3] + h * (A51 * k1[3] + A52 * k2[3] + A53 * k3[3] + A54 * k4[3]),
-                 y[4] + h * (A51 * k1[4] + A52 * k2[4] + A53 * k3[4] + A54 * k4[4]),
-                 y[5] + h * (A51 * k1[5] + A52 * k2[5] + A53 * k3[5] + A54 * k4[5])),
+        k6 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(A61, k1), A62, k2), A63, k3),
+                                                          A64, k4), A65, k5)),
                 tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        k6 = _f((y[0] + h * (A61 * k1[0] + A62 * k2[0] + A63 * k3[0] + A64 * k4[0] + A65 * k5[0]),
-                 y[1] + h * (A61 * k1[1] + A62 * k2[1] + A63 * k3[1] + A64 * k4[1] + A65 * k5[1]),
-                 y[2] + h * (A61 * k1[2] + A62 * k2[2] + A63 * k3[2] + A64 * k4[2] + A65 * k5[2]),
-                 y[3] + h * (A61 * k1[3] + A62 * k2[3] + A63 * k3[3] + A64 * k4[3] + A65 * k5[3]),
-                 y[4] + h * (A61 * k1[4] + A62 * k2[4] + A63 * k3[4] + A64 * k4[4] + A65 * k5[4]),
-                 y[5] + h * (A61 * k1[5] + A62 * k2[5] + A63 * k3[5] + A64 * k4[5] + A65 * k5[5])),
-                tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        y_new = (y[0] + h * (B1 * k1[0] + B3 * k3[0] + B4 * k4[0] + B5 * k5[0] + B6 * k6[0]),
-                 y[1] + h * (B1 * k1[1] + B3 * k3[1] + B4 * k4[1] + B5 * k5[1] + B6 * k6[1]),
-                 y[2] + h * (B1 * k1[2] + B3 * k3[2] + B4 * k4[2] + B5 * k5[2] + B6 * k6[2]),
-                 y[3] + h * (B1 * k1[3] + B3 * k3[3] + B4 * k4[3] + B5 * k5[3] + B6 * k6[3]),
-                 y[4] + h * (B1 * k1[4] + B3 * k3[4] + B4 * k4[4] + B5 * k5[4] + B6 * k6[4]),
-                 y[5] + h * (B1 * k1[5] + B3 * k3[5] + B4 * k4[5] + B5 * k5[5] + B6 * k6[5]))
+        y_new = _plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(B1, k1), B3, k3), B4, k4),
+                                                          B5, k5), B6, k6))
         k7 = _f(y_new, tension, drag, model, length_ratio, mass_fraction, tether_mass)
         # The rms norm of the error estimate h Σ E_i k_i, scaled by atol + rtol max(|y|, |y_new|).
-        total = 0.0
-        finite = True
-        for i in range(6):
-            error = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-            scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-            total += (error / scale) * (error / scale)
-            finite = finite and math.isfinite(y_new[i]) and math.isfinite(k7[i])
-        error_norm = math.sqrt(total / 6.0)
-        if not (math.isfinite(error_norm) and finite):
+        error = _times(h, _plus_times(_plus_times(_plus_times(_plus_times(_plus_times(_times(E1, k1), E3, k3), E4, k4),
+                                                                          E5, k5), E6, k6), E7, k7))
+        error_norm = _rms_norm(error, y, y_new, rtol, atol)
+        if not (math.isfinite(error_norm) and _all_finite(y_new, k7)):
             h *= MIN_FACTOR
             rejected_last = True
             continue
@@ -447,6 +427,8 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         rejected_last = False
         h = min(h * factor, max_step)
     return math.nan, FAILED, accepted, t, recorded, (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
+
+
 
 
 def method_constants():

@@ -76,7 +76,7 @@ export function makeKernel(M) {
     return pyMin(100.0 * h0, h1);
   }
 
-  // stepper._dense_component for every component, into q
+  // stepper._dense_coefficients for j = 0..3, into q (component i's four at 4i .. 4i + 3)
   function denseCoefficients(h) {
     for (let i = 0; i < 6; i++) {
       const a = k1[i], c = k3[i], d = k4[i], e = k5[i], f = k6[i], g = k7[i];
