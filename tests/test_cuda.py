@@ -50,12 +50,21 @@ CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 
 
 @pytest.fixture(autouse=True)
 def _one_thread_per_block_on_the_simulator(monkeypatch):
-    """On the simulator, blocks of one thread: its block manager polls every thread of a block in a busy loop
-    that starves the few threads with work (a 45° map took 0.6 s with one thread per block and 12 to 33 s
-    with 32 or 128).  :func:`test_sim_bench_gpu_checks_run` launches blocks of 5, so that the kernel's
-    bounds check (threads past the last trajectory) runs too."""
-    if SIMULATOR:
-        monkeypatch.setattr(gpu, "THREADS_PER_BLOCK", 1)
+    """On the simulator, blocks of one thread and a 50 ms thread switch interval.
+
+    Its block manager runs each thread of a block as a Python thread and polls them in a busy loop: with
+    32 or 128 threads a 45° map took 12 to 33 s against 0.6 s with one.  :func:`test_sim_bench_gpu_checks_run`
+    launches blocks of 5, so that the kernel's bounds check (threads past the last trajectory) runs too; at
+    Python's default switch interval (5 ms) the GIL's hand-offs among those threads made it take 137–160 s on
+    this 2-core machine, and 3.9 s at 50 ms (the threads never wait on one another: no ``syncthreads``)."""
+    if not SIMULATOR:
+        yield
+        return
+    monkeypatch.setattr(gpu, "THREADS_PER_BLOCK", 1)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(0.05)
+    yield
+    sys.setswitchinterval(interval)
 
 
 def _run_pytest(selection, simulator):
