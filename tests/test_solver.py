@@ -213,3 +213,75 @@ def test_a_stop_inside_one_step_is_not_stepped_over(formulation):
         run = tetherlib.trajectory(1.4664, 1.0943, 5.0, 60.0, rtol, atol, formulation=formulation)
         assert run.outcome == STOPPED
         assert run.final_length == pytest.approx(expected, abs=1e-3)
+
+
+def _tableau_written_out(lp0, tension, drag, pitch_deg, roll_deg, rtol, atol, count):
+    """The first ``count`` accepted steps of the Cartesian kernel, as plain Python floats: Hairer's initial
+    step, every stage sum and the error norm written out per component in the tableau's order, SciPy's
+    step controller.  The right-hand side is the kernel's own Python source (``py_func``)."""
+    from tetherlib.core import stepper as s
+    from tetherlib.core.equations import cartesian_from_spherical, rhs_cartesian
+
+    def f(state):
+        return rhs_cartesian.py_func(tuple(state), tension, drag)
+
+    def norm(v, a, b):
+        total = 0.0
+        for i in range(6):
+            ratio = v[i] / (atol + rtol * max(abs(a[i]), abs(b[i])))
+            total += ratio * ratio
+        return math.sqrt(total / 6.0)
+
+    y = cartesian_from_spherical.py_func((tetherlib.INITIAL_LENGTH, lp0, math.radians(pitch_deg), 0.0,
+                                          math.radians(roll_deg), 0.0))
+    k1 = f(y)
+    d0, d1 = norm(y, y, y), norm(k1, y, y)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    probe = f([y[i] + h0 * k1[i] for i in range(6)])
+    d2 = norm([probe[i] - k1[i] for i in range(6)], y, y) / h0
+    h1 = max(1e-6, h0 * 1e-3) if (d1 <= 1e-15 and d2 <= 1e-15) else (0.01 / max(d1, d2)) ** (1.0 / 5.0)
+    h = min(100.0 * h0, h1)
+    t, times, states, rejected_last, rejections = 0.0, [0.0], [tuple(y)], False, 0
+    while len(times) <= count:
+        r = range(6)
+        k2 = f([y[i] + (h * s.A21) * k1[i] for i in r])
+        k3 = f([y[i] + h * (s.A31 * k1[i] + s.A32 * k2[i]) for i in r])
+        k4 = f([y[i] + h * (s.A41 * k1[i] + s.A42 * k2[i] + s.A43 * k3[i]) for i in r])
+        k5 = f([y[i] + h * (s.A51 * k1[i] + s.A52 * k2[i] + s.A53 * k3[i] + s.A54 * k4[i]) for i in r])
+        k6 = f([y[i] + h * (s.A61 * k1[i] + s.A62 * k2[i] + s.A63 * k3[i] + s.A64 * k4[i] + s.A65 * k5[i]) for i in r])
+        y_new = [y[i] + h * (s.B1 * k1[i] + s.B3 * k3[i] + s.B4 * k4[i] + s.B5 * k5[i] + s.B6 * k6[i]) for i in r]
+        k7 = f(y_new)
+        error = [h * (s.E1 * k1[i] + s.E3 * k3[i] + s.E4 * k4[i] + s.E5 * k5[i] + s.E6 * k6[i] + s.E7 * k7[i])
+                 for i in r]
+        error_norm = norm(error, y, y_new)
+        if error_norm >= 1.0:
+            h *= max(s.MIN_FACTOR, s.SAFETY * error_norm**s.ERROR_EXPONENT)
+            rejected_last, rejections = True, rejections + 1
+            continue
+        t += h
+        y, k1 = y_new, k7
+        times.append(t)
+        states.append(tuple(y))
+        factor = s.MAX_FACTOR if error_norm == 0.0 else min(s.MAX_FACTOR, s.SAFETY * error_norm**s.ERROR_EXPONENT)
+        if rejected_last:
+            factor = min(1.0, factor)
+        rejected_last = False
+        h *= factor
+    return np.array(times), np.array(states), rejections
+
+
+@pytest.mark.parametrize("lp0, tension, drag, pitch_deg, roll_deg, rtol, atol, rejected",
+                         [(1.2, 1.3, 0.0, 35.0, -20.0, 1e-8, 1e-10, 1), (0.3, 0.2, 0.1, -80.0, 30.0, 1e-4, 1e-6, 0),
+                          (1.8332, 2.1891, 0.0, 0.0, 0.0, 1e-3, 1e-6, 0)])
+def test_the_kernels_steps_are_the_tableau_written_out_bit_for_bit(lp0, tension, drag, pitch_deg, roll_deg,
+                                                                     rtol, atol, rejected):
+    """Same floating-point operations in the same order as the Dormand–Prince sums written out component by
+    component: the kernel builds them from shared 6-tuple helpers (``_times``, ``_plus_times``), which must
+    change nothing, not even the last bit."""
+    run = tetherlib.trajectory(lp0, tension, pitch_deg, roll_deg, rtol=rtol, atol=atol, drag=drag)
+    count = run.time.size - 2  # every accepted step; the last row is the state at the terminal event
+    assert count >= 6
+    times, states, rejections = _tableau_written_out(lp0, tension, drag, pitch_deg, roll_deg, rtol, atol, count)
+    np.testing.assert_array_equal(run.time[:count + 1], times)
+    np.testing.assert_array_equal(run.state[:count + 1], states)
+    assert rejections == rejected  # the first case's steps include a rejected one (the controller's other branch)
