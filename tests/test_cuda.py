@@ -50,13 +50,14 @@ CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 
 
 @pytest.fixture(autouse=True)
 def _one_thread_per_block_on_the_simulator(monkeypatch):
-    """On the simulator, blocks of one thread and a 50 ms thread switch interval.
+    """On the simulator, blocks of one thread, and a 50 ms thread switch interval.
 
     Its block manager runs each thread of a block as a Python thread and polls them in a busy loop: with
-    32 or 128 threads a 45° map took 12 to 33 s against 0.6 s with one.  :func:`test_sim_bench_gpu_checks_run`
-    launches blocks of 5, so that the kernel's bounds check (threads past the last trajectory) runs too; at
-    Python's default switch interval (5 ms) the GIL's hand-offs among those threads made it take 137–160 s on
-    this 2-core machine, and 3.9 s at 50 ms (the threads never wait on one another: no ``syncthreads``)."""
+    32 or 128 threads a 45° map took 12 to 33 s against 0.6 s with one, and the benchmark's check
+    (:func:`test_sim_bench_gpu_checks_run`) 77–160 s in blocks of 5 against 3.5–5 s in blocks of 2 (on this
+    2-core machine; the 50 ms interval, against Python's 5 ms, helps at times: 3.9 s in one run of 5).
+    :func:`test_sim_threads_past_the_last_trajectory_write_nothing` launches blocks of 2, so that the
+    kernel's bounds check (threads past the last trajectory) runs too."""
     if not SIMULATOR:
         yield
         return
@@ -106,6 +107,27 @@ def test_sim_sampled_event_detector_equals_cpu():
         cuda = integrate_reduced(*args, event_checks=checks, engine="cuda")
         np.testing.assert_array_equal(cuda.outcome, cpu.outcome)
         assert np.max(np.abs(cuda.final_length - cpu.final_length)) <= TOLERANCE
+
+
+@needs_simulator
+def test_sim_threads_past_the_last_trajectory_write_nothing(monkeypatch):
+    """Three trajectories in blocks of two: the second block's second thread has no trajectory (on the simulator a
+    write past the end of an output array raises), and the three results are the CPU engine's."""
+    from tetherlib.core.batch import deploy_many
+
+    monkeypatch.setattr(gpu, "THREADS_PER_BLOCK", 2)
+    tasks = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), np.zeros(2), np.array([0, 1, 1]),
+             np.radians([10.0, -40.0, 60.0]), np.radians([0.0, 30.0, -75.0]), 1e-5, 1e-6, 1e-9, 100_000, 1, 0.0, 0.5,
+             0.0, 0)
+    results = []
+    for engine in (deploy_many, gpu.deploy_many_cuda):
+        outputs = (np.full(3, -1.0), np.full(3, -1, np.int8), np.full(3, -1), np.full(3, -1.0), np.full((3, 6), -1.0))
+        engine(*tasks, *outputs)
+        results.append(outputs)
+    (cpu_length, cpu_outcome, cpu_steps, _, _), (length, outcome, steps, _, _) = results
+    np.testing.assert_array_equal(outcome, cpu_outcome)
+    np.testing.assert_array_equal(steps, cpu_steps)
+    assert np.max(np.abs(length - cpu_length)) <= TOLERANCE and (steps > 0).all()
 
 
 @needs_simulator
@@ -268,7 +290,7 @@ def test_bench_gpu_without_a_gpu_says_so(capsys):
 def test_sim_bench_gpu_checks_run(capsys):
     """The benchmark's own code (kernel timing, both sweeps, the agreement report) on the simulator."""
     assert _bench_gpu().main(["--check-on-simulator", "--size", "2", "--step-deg", "45", "--repeats", "1",
-                              "--threads-per-block", "5"]) == 0
+                              "--threads-per-block", "2"]) == 0
     out = capsys.readouterr().out
-    assert "5 threads per block" in out and "for 48 trajectories" in out, out  # 10 blocks, the last one 2 short
+    assert "2 threads per block" in out and "for 48 trajectories" in out, out
     assert "IPs over 1e-9: 0 of 100" in out and "PFD equal at every pair: True" in out, out
