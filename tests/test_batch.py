@@ -64,38 +64,43 @@ def test_the_massive_model_batch_gives_the_generic_bits(monkeypatch):
         np.testing.assert_array_equal(got, want, strict=True)
 
 
-def _reachable(dispatcher, seen=None):
-    """Every numba dispatcher that ``dispatcher``'s code can call, itself included (through its globals)."""
-    from numba.core.dispatcher import Dispatcher
+def _reachable(function, seen=None):
+    """Every kernel that ``function`` (a kernel or a dispatcher) can call, itself included (through its globals)."""
+    from tetherlib.core.kernel import Kernel
 
     seen = set() if seen is None else seen
-    if dispatcher not in seen:
-        seen.add(dispatcher)
-        function = dispatcher.py_func
-        for name in function.__code__.co_names:
-            if isinstance(callee := function.__globals__.get(name), Dispatcher):
+    if function not in seen:
+        seen.add(function)
+        python = function.py_func
+        for name in python.__code__.co_names:
+            if isinstance(callee := python.__globals__.get(name), Kernel):
                 _reachable(callee, seen)
     return seen
 
 
 def test_a_models_kernel_reaches_that_models_equations_only():
     """What the first default map compiles: the linear right-hand side, not the other three nor ``_f``."""
+    from numba.core.dispatcher import Dispatcher
+
     from tetherlib.core import equations, stepper
+    from tetherlib.core.kernel import Kernel
 
     generic = {d.py_func.__qualname__ for d in _reachable(batch.deploy_range)}
     assert {"_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive"} <= generic
     for model, own in ((LINEAR, "rhs_cartesian"), (EXACT, "rhs_exact"), (MASSIVE, "rhs_massive"), (SPHERICAL, "rhs")):
-        kernel = batch.deploy_range_for(model)
-        assert batch.deploy_range_for(model) is kernel  # built once
-        names = {d.py_func.__name__ for d in _reachable(kernel)}
+        compiled = batch.deploy_range_for(model)
+        assert batch.deploy_range_for(model) is compiled  # built once
+        below = _reachable(compiled) - {compiled}
+        names = {function.py_func.__name__ for function in below}
         equations_of_motion = names & {"_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive"}
         assert equations_of_motion == {own}, (model, names)
-        # ... with the very code of the generic kernels, and no Python wrappers below the top
-        for dispatcher in _reachable(kernel) - {kernel}:
-            assert dispatcher.targetoptions.get("no_cpython_wrapper") or dispatcher.targetoptions.get("inline")
-        rhs_code = {d.py_func.__code__ for d in _reachable(kernel) if d.py_func.__name__ == own}
+        # ... with the very code of the generic kernels; the one dispatcher is the top (the rest compiles into it)
+        assert isinstance(compiled, Dispatcher) and all(isinstance(function, Kernel) for function in below)
+        rhs_code = {function.py_func.__code__ for function in below if function.py_func.__name__ == own}
         assert rhs_code == {getattr(equations, own).py_func.__code__}
-        assert kernel.py_func.__code__ is batch.deploy_range.py_func.__code__
+        assert compiled.py_func.__code__ is batch.deploy_range.py_func.__code__
+        # kernels that do not depend on the model are shared by all four
+        assert stepper._locate in below and stepper._plus_times in below
     assert stepper.RHS_OF_MODEL.keys() == batch.MODEL_NAMES.keys()
 
 

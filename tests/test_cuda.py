@@ -35,6 +35,8 @@ numba_cuda = pytest.importorskip("numba.cuda", reason="numba-cuda is not install
 from numba import config  # noqa: E402
 from numba.core.dispatcher import Dispatcher  # noqa: E402
 
+from tetherlib.core.kernel import Kernel  # noqa: E402
+
 SIMULATOR = bool(config.ENABLE_CUDASIM)
 needs_simulator = pytest.mark.skipif(not SIMULATOR, reason="runs under NUMBA_ENABLE_CUDASIM=1 (test_under_the_simulator)")
 TOLERANCE = 1e-9
@@ -173,7 +175,7 @@ def _cpu_dispatchers_reachable(function, seen=None):
     found = []
     for name, value in values:
         where = f"{function.__qualname__}.{name}"
-        if isinstance(value, Dispatcher):
+        if isinstance(value, (Kernel, Dispatcher)):
             found.append(where)
         elif isinstance(value, types.ModuleType) and value.__name__.startswith("tetherlib"):
             found.append(where)  # an attribute of it could be a dispatcher
@@ -199,9 +201,9 @@ def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
 def test_rebuilt_functions_share_the_kernel_code():
     """One source: each device function runs the very code object of its CPU kernel."""
     gpu._kernel()
-    for dispatcher, (python, _) in gpu._rebuilt.items():
-        if dispatcher != "deploy_many":
-            assert python.__code__ is dispatcher.py_func.__code__
+    for kernel, (python, _) in gpu._rebuilt.items():
+        if kernel != "deploy_many":
+            assert python.__code__ is kernel.py_func.__code__
 
 
 PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, i8, i8, f8, f8, f8, i8, f1, f2, f1, int8[::1], i1, f1, f2"

@@ -10,9 +10,10 @@ run and its OpenMP threads' spinning some CPU per map (README, "Speed" and "Firs
 equations of motion, on first use, with that model's right-hand side called directly where
 :func:`~tetherlib.core.stepper.deploy` chooses one at every stage (:func:`~tetherlib.core.rebuild.rebuild`).
 The results are the same bits; a map is faster, and the first one compiles only the model it uses.
-The generic :func:`deploy_one` (the model chosen at run time) is what the CUDA engine rebuilds.
+It is the one numba dispatcher of a map: every kernel under it is compiled into it
+(:mod:`~tetherlib.core.kernel`).  The generic :func:`deploy_one` (the model chosen at run time) is what
+the CUDA engine rebuilds.
 """
-
 import math
 import os
 import threading
@@ -21,9 +22,11 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import config, njit
 from numba.core.dispatcher import Dispatcher
+from numba.types import Array, float64, int8, int64, none
 
 from . import stepper
 from .equations import EXACT, LINEAR, MASSIVE, SPHERICAL
+from .kernel import Kernel, kernel
 from .rebuild import global_names, rebuild
 from .stepper import deploy
 
@@ -36,7 +39,12 @@ TRAJECTORIES_PER_SLICE = 1024
 """... of at least this many trajectories each (a map, 684 trajectories, is one slice per thread)."""
 
 
-@njit(cache=True, inline="always")
+_IN, _IN_INDEX = Array(float64, 1, "C", readonly=True), Array(int64, 1, "C", readonly=True)  # writable ones convert
+_OUT, _OUT_2D = Array(float64, 1, "C"), Array(float64, 2, "C")
+
+
+@kernel(none(int64, _IN, _IN, _IN, _IN_INDEX, _IN, _IN, float64, float64, float64, int64, int64, float64, float64,
+             float64, int64, _OUT, _OUT_2D, _OUT, Array(int8, 1, "C"), Array(int64, 1, "C"), _OUT, _OUT_2D))
 def deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol, max_steps,
                model, length_ratio, mass_fraction, tether_mass, event_checks, no_times, no_states,
                final_length, outcome, steps, final_time, end_state):
@@ -74,36 +82,29 @@ MODEL_NAMES = {SPHERICAL: "spherical", LINEAR: "linear", EXACT: "exact", MASSIVE
 _by_model = {}
 _by_model_lock = threading.Lock()
 
-_NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 
+def _for_model(function, model, built):
+    """The kernel ``function`` as the stepper of one model calls it, memoised in ``built``.
 
-def _for_model(dispatcher, model, built, **options):
-    """``dispatcher`` as the stepper of one model calls it, memoised in ``built``.
-
-    ``_f`` becomes the model's right-hand side; a function that calls a rebuilt one, or that has the
-    wrappers for calls from Python, is rebuilt (:func:`~tetherlib.core.rebuild.rebuild`) under its own
-    name, without those wrappers (its callers are kernels; numba compiles a wrapper for each public
-    kernel, and LLVM optimises it again in each caller); the others (``_locate``, ``_crossing``, ...)
-    are shared with :func:`deploy_range`.
+    ``_f`` becomes the model's right-hand side; a kernel that calls a rebuilt one is rebuilt
+    (:func:`~tetherlib.core.rebuild.rebuild`) under its own name; the others (``_locate``, ``_crossing``, ...)
+    are the very kernels :func:`deploy_one` calls.
     """
-    if dispatcher is stepper._f:
-        dispatcher = stepper.RHS_OF_MODEL[model]
-    if dispatcher not in built:
-        function = dispatcher.py_func
+    if function is stepper._f:
+        function = stepper.RHS_OF_MODEL[model]
+    if function not in built:
+        python = function.py_func
         replacements = {}
-        for name in global_names(function.__code__):
-            callee = function.__globals__.get(name)
-            if isinstance(callee, Dispatcher) and (rebuilt := _for_model(callee, model, built)) is not callee:
+        for name in global_names(python.__code__):
+            callee = python.__globals__.get(name)
+            if isinstance(callee, Kernel) and (rebuilt := _for_model(callee, model, built)) is not callee:
                 replacements[name] = rebuilt
-        target = dispatcher.targetoptions
-        if replacements or not target.get("no_cpython_wrapper") or options:
-            python = rebuild(function, replacements)
-            python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"  # its own entry in numba's cache
-            kept = {name: value for name, value in target.items() if name in ("inline", "nogil")}
-            built[dispatcher] = njit(cache=True, **{**kept, **_NO_WRAPPERS, **options})(python)
-        else:
-            built[dispatcher] = dispatcher
-    return built[dispatcher]
+        built[function] = function
+        if replacements:
+            python = rebuild(python, replacements)
+            python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"
+            built[function] = Kernel(python, function.signature)
+    return built[function]
 
 
 def deploy_range_for(model):
@@ -111,13 +112,15 @@ def deploy_range_for(model):
 
     Its :func:`~tetherlib.core.stepper.deploy` and ``initial_step`` call the model's right-hand side
     (:data:`~tetherlib.core.stepper.RHS_OF_MODEL`) in place of ``_f``, which picks one by ``model`` at every
-    stage; nothing under it has wrappers for calls from Python (:func:`_for_model`).
+    stage (:func:`_for_model`).
     """
     if not isinstance(deploy_range, Dispatcher):  # NUMBA_DISABLE_JIT=1: plain Python, nothing to specialise
         return deploy_range
     with _by_model_lock:
         if model not in _by_model:
-            _by_model[model] = _for_model(deploy_range, model, {}, no_cpython_wrapper=False)
+            python = rebuild(deploy_range.py_func, {"deploy_one": _for_model(deploy_one, model, {})})
+            python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"  # its own entry in numba's cache
+            _by_model[model] = njit(cache=True, nogil=True)(python)
         return _by_model[model]
 
 

@@ -1,11 +1,10 @@
 """The CUDA engine: the CPU kernels recompiled for numba.cuda, one GPU thread per trajectory.
 
 There is one source of the equations and the stepper: the plain Python functions behind the
-``@njit`` dispatchers of :mod:`~tetherlib.core.equations` and :mod:`~tetherlib.core.stepper`
-(``dispatcher.py_func``).  :func:`device_function` re-creates such a function with the same code
-object but a globals dict in which every numba dispatcher it names is replaced by that
-dispatcher's own CUDA device function (recursively, memoised), then compiles it with
-``numba.cuda.jit(device=True)``.  Thread ``k`` of the kernel of :func:`deploy_many_cuda` runs the
+kernels of :mod:`~tetherlib.core.equations` and :mod:`~tetherlib.core.stepper` (``kernel.py_func``,
+:mod:`~tetherlib.core.kernel`).  :func:`device_function` re-creates such a function with the same code
+object but a globals dict in which every kernel it names is replaced by that kernel's own CUDA
+device function (recursively, memoised), then compiles it with ``numba.cuda.jit(device=True)``.  Thread ``k`` of the kernel of :func:`deploy_many_cuda` runs the
 rebuilt :func:`~tetherlib.core.batch.deploy_one`, the loop body of :func:`~tetherlib.core.batch.deploy_range`.
 
 ``numba.cuda`` (package ``numba-cuda``) is imported on first use only, so ``import tetherlib``
@@ -14,16 +13,16 @@ same kernel runs on numba's CUDA simulator, as plain Python on the CPU.
 """
 
 import numpy as np
-from numba.core.dispatcher import Dispatcher
 
 from .batch import deploy_one
+from .kernel import Kernel
 from .rebuild import global_names, rebuild
 
 THREADS_PER_BLOCK = 128
 """CUDA block size of :func:`deploy_many_cuda` (one thread per trajectory)."""
 
 _rebuilt = {}
-"""Memo: CPU dispatcher (or ``"deploy_many"``, the kernel) → (rebuilt Python function, CUDA function)."""
+"""Memo: CPU kernel (or ``"deploy_many"``, the CUDA kernel) → (rebuilt Python function, CUDA function)."""
 
 
 class CudaUnavailable(ValueError):
@@ -50,26 +49,26 @@ def check_cuda():
     return cuda
 
 
-def device_function(dispatcher):
-    """The CUDA device function compiled from the Python source of the CPU dispatcher ``dispatcher``.
+def device_function(kernel):
+    """The CUDA device function compiled from the Python source of the CPU kernel ``kernel``.
 
-    Every numba dispatcher the function names as a global is replaced, recursively, by its own
-    device function; the result is memoised, so each kernel function is compiled once per process.
+    Every kernel the function names as a global is replaced, recursively, by its own device
+    function; the result is memoised, so each kernel function is compiled once per process.
     """
-    if dispatcher in _rebuilt:
-        return _rebuilt[dispatcher][1]
+    if kernel in _rebuilt:
+        return _rebuilt[kernel][1]
     cuda = _numba_cuda()
-    function = dispatcher.py_func
+    function = kernel.py_func
     for cell in function.__closure__ or ():
-        if isinstance(cell.cell_contents, Dispatcher):
-            raise TypeError(f"{function.__qualname__} closes over a numba dispatcher; make it a global")
+        if isinstance(cell.cell_contents, Kernel):
+            raise TypeError(f"{function.__qualname__} closes over a kernel; make it a global")
     replacements = {name: device_function(value) for name in global_names(function.__code__)
-                    if isinstance(value := function.__globals__.get(name), Dispatcher)}
+                    if isinstance(value := function.__globals__.get(name), Kernel)}
     python = rebuild(function, replacements)
     # No numba-IR inlining (the CPU kernels' inline="always"): NVVM inlines every call at -O3 anyway
     # (the PTX calls only libdevice's slow paths), and the kernel compiles in 7 s instead of 51 s.
     compiled = cuda.jit(device=True)(python)
-    _rebuilt[dispatcher] = (python, compiled)
+    _rebuilt[kernel] = (python, compiled)
     return compiled
 
 

@@ -40,7 +40,9 @@ T̃ = T̃₀ + k̃ L̃′² (``drag``; 0 gives the paper's constant tension exac
 
 import math
 
-from numba import njit
+from numba.types import float64
+
+from .kernel import STATE, kernel
 
 SPHERICAL = 0
 """Model code: the paper's Eqs. (4)–(6), :func:`rhs`."""
@@ -56,7 +58,7 @@ MASSIVE = 3
 _POLE_COS = 1e-15
 
 
-@njit(cache=True)
+@kernel(STATE(STATE, float64, float64))
 def rhs(state, tension, drag):
     """Right-hand side of Eqs. (4)–(6): derivative of ``(L, L', θ, θ', φ, φ')``.
 
@@ -92,7 +94,7 @@ def rhs(state, tension, drag):
     return (length_rate, length_acc, pitch_rate, pitch_acc, roll_rate, roll_acc)
 
 
-@njit(cache=True)
+@kernel(STATE(STATE, float64, float64))
 def rhs_cartesian(state, tension, drag):
     """Right-hand side of the model in rotating-frame Cartesian coordinates ``(x, y, z, x', y', z')``.
 
@@ -105,7 +107,7 @@ def rhs_cartesian(state, tension, drag):
     return (vx, vy, vz, 2.0 * vy + 3.0 * x - pull * x, -2.0 * vx - pull * y, -z - pull * z)
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@kernel(float64(float64, float64, float64))
 def _inverse_cube_excess(ux, uy, uz):
     """|x̂ + u|⁻³ − 1 without cancellation for small u: −q (1 + w + w²) / ((1 + w) w³), w = √(1 + q)."""
     q = ux * (2.0 + ux) + uy * uy + uz * uz
@@ -113,7 +115,7 @@ def _inverse_cube_excess(ux, uy, uz):
     return -q * (1.0 + w + w * w) / ((1.0 + w) * w * w * w)
 
 
-@njit(cache=True)
+@kernel(STATE(STATE, float64, float64, float64, float64))
 def rhs_exact(state, tension, drag, length_ratio, mass_fraction):
     """Right-hand side with each end body in inverse-square gravity, state ``(x, y, z, x', y', z')``.
 
@@ -179,7 +181,7 @@ def jacobi_integral_exact(state, tension, length_ratio, mass_fraction):
             + tension * math.sqrt(x * x + y * y + z * z))
 
 
-@njit(cache=True)
+@kernel(STATE(STATE))
 def cartesian_from_spherical(state):
     """``(L, L', θ, θ', φ, φ')`` → ``(x, y, z, x', y', z')`` with r = L (cos θ cos φ, sin θ cos φ, sin φ)."""
     length, length_rate, pitch, pitch_rate, roll, roll_rate = state
@@ -195,7 +197,7 @@ def cartesian_from_spherical(state):
             length_rate * ex + length * dex, length_rate * ey + length * dey, length_rate * ez + length * dez)
 
 
-@njit(cache=True)
+@kernel(float64(STATE, float64))
 def jacobi_integral(state, tension):
     """Rotating-frame Jacobi integral, conserved when ``drag == 0``.
 
@@ -216,7 +218,7 @@ def jacobi_integral_cartesian(state, tension):
     return 0.5 * (vx * vx + vy * vy + vz * vz) - 1.5 * x * x + 0.5 * z * z + tension * math.sqrt(x * x + y * y + z * z)
 
 
-@njit(cache=True)
+@kernel(STATE(STATE, float64, float64, float64, float64))
 def rhs_massive(state, tension, drag, tether_mass, mass_fraction):
     """Right-hand side with a straight tether of mass paid out of body A, state ``(x, y, z, x', y', z')``.
 

@@ -22,23 +22,19 @@ final length.
 
 import math
 
-from numba import njit, types
+from numba.types import Array, Tuple, boolean, float64, int64
 
 from .equations import (EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical, rhs, rhs_cartesian, rhs_exact,
                         rhs_massive)
+from .kernel import DENSE, STATE, kernel
 
-# Compile time (issues 12, 15): numba's cost grows with the statements it types and lowers, plus about
-# 0.03 s per function.  The stepper's arithmetic on 6-tuples (stage sums, error estimate, dense output)
-# is therefore chains of two helpers shared by all of it, :func:`_times` (a·k) and :func:`_plus_times`
-# (s + a·k), each compiled once, in the tableau's order: the very operations, in the very order, of the
-# sums written out component by component (same bits; LLVM inlines the helpers, so the machine code is the
-# same too), with half the statements: a cold start takes 27 % fewer instructions than with the sums
-# written out (README, "First run").  The functions called with a constant index carry an explicit
-# signature: without one numba compiles a specialisation per constant (Literal[int]).
-_INTERNAL = {"cache": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
-"""Options of the kernels called only from other kernels: no wrappers for calls from Python (less to compile)."""
-_STATE = types.UniTuple(types.float64, 6)
-_DENSE = types.UniTuple(_STATE, 4)
+# Compile time (issues 12, 15): numba's cost grows with the statements it types and lowers.  The stepper's
+# arithmetic on 6-tuples (stage sums, error estimate, dense output) is therefore chains of two helpers
+# shared by all of it, :func:`_times` (a·k) and :func:`_plus_times` (s + a·k), each compiled once, in the
+# tableau's order: the very operations, in the very order, of the sums written out component by component
+# (same bits; LLVM inlines the helpers, so the machine code is the same too), with half the statements.
+# Every function here is a kernel (:mod:`~tetherlib.core.kernel`): compiled into the one numba dispatcher
+# that calls it, so LLVM optimises and emits the whole stepper once (README, "First run").
 
 STOPPED = 0
 """Outcome code: deployment stopped at L′ = 0 before L = 1."""
@@ -72,7 +68,7 @@ ERROR_EXPONENT = -1.0 / 5.0
 ROOT_ITERATIONS = 100
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
 def _f(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
     """The right-hand side of model ``model`` (:data:`~tetherlib.core.equations.SPHERICAL`, ``LINEAR``, ``EXACT``,
     ``MASSIVE``)."""
@@ -88,22 +84,22 @@ def _f(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
 # The same, one model each: the per-model steppers of :func:`tetherlib.core.batch.deploy_range_for` call one of
 # these where :func:`deploy` calls ``_f``, so that their model is a compile-time constant (no branch at every
 # stage, and a cold start compiles only the model in use).
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
 def _f_spherical(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
     return rhs(state, tension, drag)
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
 def _f_linear(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
     return rhs_cartesian(state, tension, drag)
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
 def _f_exact(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
     return rhs_exact(state, tension, drag, length_ratio, mass_fraction)
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
 def _f_massive(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
     return rhs_massive(state, tension, drag, tether_mass, mass_fraction)
 
@@ -112,19 +108,19 @@ RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MAS
 """Model code → the right-hand side of that model alone, with ``_f``'s arguments."""
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(float64, STATE))
 def _times(a, k):
     """a·k for a 6-tuple k."""
     return (a * k[0], a * k[1], a * k[2], a * k[3], a * k[4], a * k[5])
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, float64, STATE))
 def _plus_times(s, a, k):
     """s + a·k for 6-tuples s, k (the stage sums are chains of these, in the tableau's order)."""
     return (s[0] + a * k[0], s[1] + a * k[1], s[2] + a * k[2], s[3] + a * k[3], s[4] + a * k[4], s[5] + a * k[5])
 
 
-@njit(**_INTERNAL)
+@kernel(float64(STATE, STATE, STATE, float64, float64))
 def _rms_norm(v, a, b, rtol, atol):
     """√(Σ (v_i / s_i)² / 6), s_i = atol + rtol·max(|a_i|, |b_i|): SciPy's error norm (a = b in the initial step)."""
     total = 0.0
@@ -134,7 +130,7 @@ def _rms_norm(v, a, b, rtol, atol):
     return math.sqrt(total / 6.0)
 
 
-@njit(**_INTERNAL)
+@kernel(boolean(STATE, STATE))
 def _all_finite(a, b):
     """Whether every component of the 6-tuples ``a`` and ``b`` is finite."""
     finite = True
@@ -143,7 +139,7 @@ def _all_finite(a, b):
     return finite
 
 
-@njit(**_INTERNAL)
+@kernel(float64(STATE, STATE, float64, float64, float64, float64, int64, float64, float64, float64))
 def initial_step(state, derivative, tension, drag, rtol, atol, model, length_ratio, mass_fraction,
                  tether_mass):
     """Hairer's starting step size for a 5(4) pair (as SciPy's ``select_initial_step``)."""
@@ -159,21 +155,21 @@ def initial_step(state, derivative, tension, drag, rtol, atol, model, length_rat
     return min(100.0 * h0, h1)
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(float64, STATE, STATE, STATE, STATE, STATE, STATE, float64, float64, float64, float64, float64, float64))
 def _dense_coefficients(h, k1, k3, k4, k5, k6, k7, p1, p3, p4, p5, p6, p7):
     """h Σ_i p_i k_i (p = column j of P): the 6-tuple of the coefficients of σ^(j+1) in the continuous extension."""
     return _times(h, _plus_times(_plus_times(_plus_times(_plus_times(_plus_times(
         _times(p1, k1), p3, k3), p4, k4), p5, k5), p6, k6), p7, k7))
 
 
-@njit(**_INTERNAL)
+@kernel(STATE(STATE, DENSE, float64))
 def _dense_state(y, q, sigma):
     """The continuous extension at t + σh (``q``: the four coefficient 6-tuples, :func:`_dense_coefficients`)."""
     q0, q1, q2, q3 = q
     return _plus_times(y, sigma, _plus_times(q0, sigma, _plus_times(q1, sigma, _plus_times(q2, sigma, q3))))
 
 
-@njit(types.float64(_STATE, types.int64, types.boolean), **_INTERNAL)
+@kernel(float64(STATE, int64, boolean))
 def _event_value(state, which, cartesian):
     """which = 0: a quantity with the sign of L′; which = 1: L − 1."""
     if which == 1:
@@ -185,8 +181,7 @@ def _event_value(state, which, cartesian):
     return state[1]
 
 
-@njit(types.float64(_STATE, _DENSE, types.int64, types.boolean, types.float64, types.float64, types.float64,
-                    types.float64), **_INTERNAL)
+@kernel(float64(STATE, DENSE, int64, boolean, float64, float64, float64, float64))
 def _crossing(y, q, which, cartesian, a, b, g_left, g_right):
     """σ in (a, b] where the event function changes sign on the step (Illinois iteration)."""
     fa, fb = g_left, g_right
@@ -213,7 +208,7 @@ def _crossing(y, q, which, cartesian, a, b, g_left, g_right):
     return b
 
 
-@njit(**_INTERNAL)
+@kernel(Tuple((float64, int64, STATE))(STATE, float64, STATE, STATE, STATE, STATE, STATE, STATE, boolean, int64, boolean, float64, float64))
 def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, excess_new):
     """(σ in (0, 1], outcome, state) of the first terminal event on a step, or (2, STOPPED, y) if there is none.
 
@@ -276,7 +271,7 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
     return sigma, outcome, _dense_state(y, q, sigma)
 
 
-@njit(cache=True)
+@kernel(Tuple((float64, int64, int64, float64, int64, STATE))(float64, float64, float64, float64, float64, float64, float64, float64, float64, int64, int64, float64, float64, float64, int64, Array(float64, 1, 'C'), Array(float64, 2, 'C')))
 def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step, max_steps,
            model, length_ratio, mass_fraction, tether_mass, event_checks, times_out, states_out):
     """Integrate one deployment from rest in the orbital frame until a terminal event.
