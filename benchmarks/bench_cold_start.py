@@ -4,8 +4,9 @@ Run with ``.venv/bin/python benchmarks/bench_cold_start.py [--repeats N] [--sour
 Each repeat starts a fresh Python with a fresh ``NUMBA_CACHE_DIR``, imports tetherlib and
 computes one default 37 × 37 map (cold), then does the same again with that cache (warm);
 wall and CPU seconds (the CPU figure is less disturbed by other jobs on the machine).  Then
-one cold run records where the compile time goes: the CPU seconds of each numba function's
-own compilation (callees excluded) and of LLVM.  ``--source`` imports tetherlib from another
+one cold run records where the compile time goes: the CPU seconds of each kernel's own typing
+and lowering (callees excluded; :mod:`tetherlib.core.kernel`), of each numba dispatcher's (the
+map's, with LLVM optimising and emitting everything in it) and of LLVM.  ``--source`` imports tetherlib from another
 checkout (e.g. ``git worktree add /tmp/before <commit>``) to compare.
 
 ``--instructions`` counts instead the machine instructions of one cold start (and of numba's own
@@ -40,20 +41,26 @@ from numba.core import event
 c0 = time.process_time()
 import tetherlib
 c1 = time.process_time()
+from tetherlib.core.kernel import Kernel
 stack, own, count, llvm = [], collections.Counter(), collections.Counter(), [0.0, None]
 
-class Compile(event.Listener):
+def start():
+    stack.append([time.process_time(), 0.0])
+
+def end(name):
+    begun, children = stack.pop()
+    total = time.process_time() - begun
+    own[name] += total - children
+    count[name] += 1
+    if stack:
+        stack[-1][1] += total
+
+class Compile(event.Listener):  # a numba dispatcher: the kernel of a map, and numba's own max and min
     def on_start(self, ev):
-        stack.append([time.process_time(), 0.0])
+        start()
 
     def on_end(self, ev):
-        start, children = stack.pop()
-        total = time.process_time() - start
-        name = ev.data["dispatcher"].py_func.__qualname__  # deploy_linear: the stepper built for one model
-        own[name] += total - children
-        count[name] += 1
-        if stack:
-            stack[-1][1] += total
+        end(ev.data["dispatcher"].py_func.__qualname__)
 
 class Llvm(event.Listener):
     def on_start(self, ev):
@@ -62,6 +69,16 @@ class Llvm(event.Listener):
     def on_end(self, ev):
         llvm[0] += time.process_time() - llvm[1]
 
+compile_kernel = Kernel._compile
+
+def timed(kernel, context, library):  # a kernel compiled into the map's dispatcher: deploy_linear, ...
+    start()
+    try:
+        return compile_kernel(kernel, context, library)
+    finally:
+        end(kernel.__qualname__)
+
+Kernel._compile = timed
 event.register("numba:compile", Compile())
 event.register("numba:llvm_lock", Llvm())
 c2 = time.process_time()

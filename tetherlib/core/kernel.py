@@ -33,11 +33,10 @@ DENSE = types.UniTuple(STATE, 4)
 class Kernel:
     """A kernel function with numba signature ``signature`` (see the module's docstring)."""
 
-    def __init__(self, py_func, signature, **jit_options):
+    def __init__(self, py_func, signature):
         functools.update_wrapper(self, py_func)
         self.py_func = py_func
         self.signature = signature
-        self._jit_options = {"cache": True, **jit_options}
         self._dispatcher = None
         self._lock = threading.Lock()
         self._compiled = weakref.WeakKeyDictionary()  # code library → the compiled function
@@ -46,25 +45,29 @@ class Kernel:
         lower_builtin(self, *signature.args)(self._lower)
 
     def _lower(self, context, builder, signature, args):
-        """A call from a kernel being compiled: this function typed and lowered into the same library, once."""
+        """A call from a kernel being compiled: this function compiled into the same library (once), then called."""
         library = context.active_code_library
         function = self._compiled.get(library)
         if function is None:
-            flags = compiler.Flags()
-            flags.no_compile = flags.no_cpython_wrapper = flags.no_cfunc_wrapper = True
-            stack = targetconfig.ConfigStack()
-            flags.nrt = bool(stack) and stack.top().is_set("nrt") and stack.top().nrt
-            function = compiler.compile_internal(context.typing_context, context, library, self.py_func,
-                                                 signature.args, signature.return_type, flags, locals={}).fndesc
-            self._compiled[library] = function
+            function = self._compiled[library] = self._compile(context, library)
         return context.call_internal(builder, function, signature, args)
+
+    def _compile(self, context, library):
+        """Type and lower the function into ``library`` (as numba's ``compile_subroutine``, without a library of
+        its own, which numba would optimise and emit on its own before linking it); its function descriptor."""
+        flags = compiler.Flags()
+        flags.no_compile = flags.no_cpython_wrapper = flags.no_cfunc_wrapper = True
+        stack = targetconfig.ConfigStack()  # the calling kernel's flags: reference counting of arrays
+        flags.nrt = bool(stack) and stack.top().is_set("nrt") and stack.top().nrt
+        return compiler.compile_internal(context.typing_context, context, library, self.py_func, self.signature.args,
+                                         self.signature.return_type, flags, locals={}).fndesc
 
     @property
     def dispatcher(self):
         """The ``@njit`` dispatcher for calls from Python (compiled on first call)."""
         with self._lock:
             if self._dispatcher is None:
-                self._dispatcher = njit(**self._jit_options)(self.py_func)
+                self._dispatcher = njit(cache=True)(self.py_func)
             return self._dispatcher
 
     def __call__(self, *args):
@@ -74,6 +77,6 @@ class Kernel:
         return f"<kernel {self.__qualname__} {self.signature}>"
 
 
-def kernel(signature, **jit_options):
+def kernel(signature):
     """Decorator: the function as a :class:`Kernel` of numba signature ``signature``."""
-    return lambda function: Kernel(function, signature, **jit_options)
+    return lambda function: Kernel(function, signature)
