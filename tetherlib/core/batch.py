@@ -120,7 +120,7 @@ def deploy_range_for(model):
         if model not in _by_model:
             python = rebuild(deploy_range.py_func, {"deploy_one": _for_model(deploy_one, model, {})})
             python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"  # its own entry in numba's cache
-            _by_model[model] = njit(cache=True, nogil=True)(python)
+            _by_model[model] = njit(cache=True, nogil=True, no_cfunc_wrapper=True)(python)
         return _by_model[model]
 
 

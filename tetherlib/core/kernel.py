@@ -1,18 +1,20 @@
-"""Kernel functions: plain Python compiled by numba into the kernel that calls them.
+"""Kernels: float-only functions that numba compiles into the dispatcher that calls them.
 
-numba compiles each ``@njit`` function on its own: its own LLVM module, optimised and turned into
-machine code, then linked into each caller and optimised and turned into machine code again there,
-once per level of calls.  A :class:`Kernel` is compiled where it is called instead, the way numba
-compiles its own library functions (``context.compile_internal``): typed and lowered once for its
-signature, its LLVM IR linked into the calling kernel, which alone is optimised and emitted, once.
-The machine code is the same (LLVM inlines the same functions either way); a first map compiles in
-less time (issue 15; README, "First run").
+numba compiles each ``@njit`` function as a library of its own -- typed, lowered to LLVM IR, then
+optimised and emitted as machine code -- and a caller links the callee's IR in, to optimise and emit
+it again: once per level of calls, and the stepper is four levels deep.  A :class:`Kernel` is typed
+and lowered straight into the library of the dispatcher being compiled (as numba compiles its own
+builtins, ``context.compile_internal``, but without a library of its own), so LLVM optimises and
+emits a map's whole stepper once.  The operations are the same, and so are the bits; the machine
+code is alike (LLVM inlines these calls either way); a first map compiles in less time (issue 15;
+README, "First run").
 
-A kernel has an explicit numba signature (the kernels take and return floats, ints, booleans and
-tuples of them, so it is short); calls from other kernels convert their arguments to it as numba's
-builtins do.  Called from Python, a kernel runs its own ``@njit`` dispatcher (compiled on first use,
-cached on disk) -- or the plain function under ``NUMBA_DISABLE_JIT=1``.  ``kernel.py_func`` is the
-Python function, for the engines that recompile it (:mod:`~tetherlib.core.batch`, :mod:`~tetherlib.core.cuda`).
+A kernel has an explicit numba signature (kernels take and return floats, integers, booleans,
+tuples of them and, at the top, arrays); a call from compiled code converts its arguments to it as
+numba's builtins do, and one that cannot be converted is a typing error.  Called from Python, a
+kernel runs its own ``@njit`` dispatcher (compiled on first use, cached on disk), or the plain
+function under ``NUMBA_DISABLE_JIT=1``.  ``kernel.py_func`` is the Python function, for the engines
+that recompile it (:mod:`~tetherlib.core.batch`, :mod:`~tetherlib.core.cuda`).
 """
 
 import functools

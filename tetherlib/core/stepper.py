@@ -181,6 +181,12 @@ def _event_value(state, which, cartesian):
     return state[1]
 
 
+@kernel(float64(STATE, DENSE, float64, int64, boolean))
+def _event_at(y, q, sigma, which, cartesian):
+    """:func:`_event_value` on the continuous extension at t + σh."""
+    return _event_value(_dense_state(y, q, sigma), which, cartesian)
+
+
 @kernel(float64(STATE, DENSE, int64, boolean, float64, float64, float64, float64))
 def _crossing(y, q, which, cartesian, a, b, g_left, g_right):
     """σ in (a, b] where the event function changes sign on the step (Illinois iteration)."""
@@ -192,7 +198,7 @@ def _crossing(y, q, which, cartesian, a, b, g_left, g_right):
         c = (a * fb - b * fa) / (fb - fa)
         if not (a < c < b):
             c = 0.5 * (a + b)
-        fc = _event_value(_dense_state(y, q, c), which, cartesian)
+        fc = _event_at(y, q, c, which, cartesian)
         if fc == 0.0:
             return c
         if (fc > 0.0) == (fb > 0.0):
@@ -234,17 +240,17 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
             ratio = 0.6180339887498949
             a, b = 0.0, 1.0
             c, d = b - ratio * (b - a), a + ratio * (b - a)
-            fc = _event_value(_dense_state(y, q, c), 0, cartesian)
-            fd = _event_value(_dense_state(y, q, d), 0, cartesian)
+            fc = _event_at(y, q, c, 0, cartesian)
+            fd = _event_at(y, q, d, 0, cartesian)
             for _ in range(40):
                 if fc < fd:
                     b, d, fd = d, c, fc
                     c = b - ratio * (b - a)
-                    fc = _event_value(_dense_state(y, q, c), 0, cartesian)
+                    fc = _event_at(y, q, c, 0, cartesian)
                 else:
                     a, c, fc = c, d, fd
                     d = a + ratio * (b - a)
-                    fd = _event_value(_dense_state(y, q, d), 0, cartesian)
+                    fd = _event_at(y, q, d, 0, cartesian)
             last, rate_last = (c, fc) if fc < fd else (d, fd)
     excess_start = _event_value(y, 1, cartesian)
     sigma, outcome = 2.0, STOPPED
@@ -254,10 +260,10 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
             right, rate = last, rate_last
         else:
             right = j / parts
-            rate = _event_value(_dense_state(y, q, right), 0, cartesian)
+            rate = _event_at(y, q, right, 0, cartesian)
         if rate <= 0.0:
             stop = _crossing(y, q, 0, cartesian, left, right, rate_left, rate)
-            excess = _event_value(_dense_state(y, q, stop), 1, cartesian)
+            excess = _event_at(y, q, stop, 1, cartesian)
             if excess < 0.0:
                 sigma, outcome = stop, STOPPED
             else:  # L grows until L′ = 0, so L = 1 before the stop is one crossing in [0, stop]
@@ -269,6 +275,17 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
     if sigma > 1.0:
         return sigma, outcome, y
     return sigma, outcome, _dense_state(y, q, sigma)
+
+
+@kernel(int64(Array(float64, 1, "C"), Array(float64, 2, "C"), int64, float64, STATE))
+def _record(times_out, states_out, row, t, state):
+    """Write ``t`` and ``state`` to row ``row`` of the record if it has room; the number of rows written."""
+    if row >= times_out.shape[0]:
+        return row
+    times_out[row] = t
+    for i in range(6):
+        states_out[row, i] = state[i]
+    return row + 1
 
 
 @kernel(Tuple((float64, int64, int64, float64, int64, STATE))(float64, float64, float64, float64, float64, float64, float64, float64, float64, int64, int64, float64, float64, float64, int64, Array(float64, 1, 'C'), Array(float64, 2, 'C')))
@@ -323,19 +340,13 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         The state at the event in rotating-frame Cartesian form ``(x, y, z, x′, y′, z′)``
         whichever form was integrated (NaN if failed).
     """
-    capacity = times_out.shape[0]
     cartesian = model != SPHERICAL
     y = (initial_length, lp0, pitch, 0.0, roll, 0.0)
     if cartesian:
         y = cartesian_from_spherical(y)
     k1 = _f(y, tension, drag, model, length_ratio, mass_fraction, tether_mass)
     t = 0.0
-    recorded = 0
-    if capacity > 0:
-        times_out[0] = t
-        for i in range(6):
-            states_out[0, i] = y[i]
-        recorded = 1
+    recorded = _record(times_out, states_out, 0, t, y)
     h = min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass),
             max_step)
     accepted = 0
@@ -398,21 +409,13 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
                                              + state_event[2] * state_event[2])
                 else:
                     final_length = state_event[0]
-                if recorded < capacity:
-                    times_out[recorded] = final_time
-                    for i in range(6):
-                        states_out[recorded, i] = state_event[i]
-                    recorded += 1
+                recorded = _record(times_out, states_out, recorded, final_time, state_event)
                 end_state = state_event if cartesian else cartesian_from_spherical(state_event)
                 return final_length, outcome, accepted, final_time, recorded, end_state
         t += h
         y = y_new
         k1 = k7
-        if recorded < capacity:
-            times_out[recorded] = t
-            for i in range(6):
-                states_out[recorded, i] = y[i]
-            recorded += 1
+        recorded = _record(times_out, states_out, recorded, t, y)
         if error_norm == 0.0:
             factor = MAX_FACTOR
         else:
