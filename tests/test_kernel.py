@@ -28,8 +28,9 @@ def test_a_kernel_from_python_and_from_a_dispatcher_is_its_python_function_bit_f
 
 
 def test_each_calling_dispatcher_gets_its_own_copy_of_a_kernel():
-    """Two dispatchers call the same kernels: each has them in its own library (a kernel memoised once for
-    all callers would be declared, not defined, in the second, which then fails to link)."""
+    """Two dispatchers call the same kernels: each has them compiled into its own library.  (A kernel compiled
+    once for all callers would only be declared in the second: found at run time in the first's machine code
+    in this process, missing from the second's file in numba's cache.)"""
     first = njit(lambda s: stepper._plus_times(s, 0.5, stepper._times(2.0, s)))
     second = njit(lambda s: stepper._plus_times(s, -1.5, s))
     want_first = stepper._plus_times.py_func(STATE_0, 0.5, stepper._times.py_func(2.0, STATE_0))
