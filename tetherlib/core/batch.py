@@ -14,6 +14,7 @@ It is the one numba dispatcher of a map: every kernel under it is compiled into 
 (:mod:`~tetherlib.core.kernel`).  The generic :func:`deploy_one` (the model chosen at run time) is what
 the CUDA engine rebuilds.
 """
+
 import math
 import os
 import threading
@@ -26,7 +27,7 @@ from numba.types import Array, float64, int8, int64, none
 
 from . import stepper
 from .equations import EXACT, LINEAR, MASSIVE, SPHERICAL
-from .kernel import Kernel, kernel
+from .kernel import FLOATS, STATES, Kernel, kernel
 from .rebuild import global_names, rebuild
 from .stepper import deploy
 
@@ -40,11 +41,10 @@ TRAJECTORIES_PER_SLICE = 1024
 
 
 _IN, _IN_INDEX = Array(float64, 1, "C", readonly=True), Array(int64, 1, "C", readonly=True)  # writable ones convert
-_OUT, _OUT_2D = Array(float64, 1, "C"), Array(float64, 2, "C")
 
 
 @kernel(none(int64, _IN, _IN, _IN, _IN_INDEX, _IN, _IN, float64, float64, float64, int64, int64, float64, float64,
-             float64, int64, _OUT, _OUT_2D, _OUT, Array(int8, 1, "C"), Array(int64, 1, "C"), _OUT, _OUT_2D))
+             float64, int64, FLOATS, STATES, FLOATS, Array(int8, 1, "C"), Array(int64, 1, "C"), FLOATS, STATES))
 def deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol, max_steps,
                model, length_ratio, mass_fraction, tether_mass, event_checks, no_times, no_states,
                final_length, outcome, steps, final_time, end_state):

@@ -4,8 +4,9 @@ There is one source of the equations and the stepper: the plain Python functions
 kernels of :mod:`~tetherlib.core.equations` and :mod:`~tetherlib.core.stepper` (``kernel.py_func``,
 :mod:`~tetherlib.core.kernel`).  :func:`device_function` re-creates such a function with the same code
 object but a globals dict in which every kernel it names is replaced by that kernel's own CUDA
-device function (recursively, memoised), then compiles it with ``numba.cuda.jit(device=True)``.  Thread ``k`` of the kernel of :func:`deploy_many_cuda` runs the
-rebuilt :func:`~tetherlib.core.batch.deploy_one`, the loop body of :func:`~tetherlib.core.batch.deploy_range`.
+device function (recursively, memoised), then compiles it with ``numba.cuda.jit(device=True)``.
+Thread ``k`` of the kernel of :func:`deploy_many_cuda` runs the rebuilt
+:func:`~tetherlib.core.batch.deploy_one`, the loop body of :func:`~tetherlib.core.batch.deploy_range`.
 
 ``numba.cuda`` (package ``numba-cuda``) is imported on first use only, so ``import tetherlib``
 never needs it.  With ``NUMBA_ENABLE_CUDASIM=1`` (set before numba.cuda is first imported) the
@@ -65,8 +66,8 @@ def device_function(kernel):
     replacements = {name: device_function(value) for name in global_names(function.__code__)
                     if isinstance(value := function.__globals__.get(name), Kernel)}
     python = rebuild(function, replacements)
-    # No numba-IR inlining (the CPU kernels' inline="always"): NVVM inlines every call at -O3 anyway
-    # (the PTX calls only libdevice's slow paths), and the kernel compiles in 7 s instead of 51 s.
+    # No numba-IR inlining: NVVM inlines every call at -O3 anyway (the PTX calls only libdevice's slow
+    # paths), and the kernel compiles in 7 s instead of the 51 s it took with numba's inlining.
     compiled = cuda.jit(device=True)(python)
     _rebuilt[kernel] = (python, compiled)
     return compiled

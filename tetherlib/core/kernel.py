@@ -30,6 +30,10 @@ STATE = types.UniTuple(types.float64, 6)
 """A state or derivative: six floats."""
 DENSE = types.UniTuple(STATE, 4)
 """The four coefficient 6-tuples of the stepper's continuous extension."""
+FLOATS = types.Array(types.float64, 1, "C")
+"""A writable contiguous array of floats (times, results)."""
+STATES = types.Array(types.float64, 2, "C")
+"""A writable contiguous n × 6 array of floats: states, one per row."""
 
 
 class Kernel:
@@ -73,7 +77,7 @@ class Kernel:
             return self._dispatcher
 
     def __call__(self, *args):
-        return self.dispatcher(*args)
+        return (self._dispatcher or self.dispatcher)(*args)
 
     def __repr__(self):
         return f"<kernel {self.__qualname__} {self.signature}>"

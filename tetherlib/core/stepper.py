@@ -22,11 +22,11 @@ final length.
 
 import math
 
-from numba.types import Array, Tuple, boolean, float64, int64
+from numba.types import Tuple, boolean, float64, int64
 
 from .equations import (EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical, rhs, rhs_cartesian, rhs_exact,
                         rhs_massive)
-from .kernel import DENSE, STATE, kernel
+from .kernel import DENSE, FLOATS, STATE, STATES, kernel
 
 # Compile time (issues 12, 15): numba's cost grows with the statements it types and lowers.  The stepper's
 # arithmetic on 6-tuples (stage sums, error estimate, dense output) is therefore chains of two helpers
@@ -214,7 +214,8 @@ def _crossing(y, q, which, cartesian, a, b, g_left, g_right):
     return b
 
 
-@kernel(Tuple((float64, int64, STATE))(STATE, float64, STATE, STATE, STATE, STATE, STATE, STATE, boolean, int64, boolean, float64, float64))
+@kernel(Tuple((float64, int64, STATE))(STATE, float64, STATE, STATE, STATE, STATE, STATE, STATE, boolean, int64,
+                                       boolean, float64, float64))
 def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, excess_new):
     """(σ in (0, 1], outcome, state) of the first terminal event on a step, or (2, STOPPED, y) if there is none.
 
@@ -277,7 +278,7 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
     return sigma, outcome, _dense_state(y, q, sigma)
 
 
-@kernel(int64(Array(float64, 1, "C"), Array(float64, 2, "C"), int64, float64, STATE))
+@kernel(int64(FLOATS, STATES, int64, float64, STATE))
 def _record(times_out, states_out, row, t, state):
     """Write ``t`` and ``state`` to row ``row`` of the record if it has room; the number of rows written."""
     if row >= times_out.shape[0]:
@@ -288,7 +289,9 @@ def _record(times_out, states_out, row, t, state):
     return row + 1
 
 
-@kernel(Tuple((float64, int64, int64, float64, int64, STATE))(float64, float64, float64, float64, float64, float64, float64, float64, float64, int64, int64, float64, float64, float64, int64, Array(float64, 1, 'C'), Array(float64, 2, 'C')))
+@kernel(Tuple((float64, int64, int64, float64, int64, STATE))(
+    float64, float64, float64, float64, float64, float64, float64, float64, float64, int64, int64, float64, float64,
+    float64, int64, FLOATS, STATES))
 def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step, max_steps,
            model, length_ratio, mass_fraction, tether_mass, event_checks, times_out, states_out):
     """Integrate one deployment from rest in the orbital frame until a terminal event.
