@@ -101,10 +101,15 @@ def _for_model(function, model, built):
                 replacements[name] = rebuilt
         built[function] = function
         if replacements:
-            python = rebuild(python, replacements)
-            python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"
-            built[function] = Kernel(python, function.signature)
+            built[function] = Kernel(_rebuild_for(python, replacements, model), function.signature)
     return built[function]
+
+
+def _rebuild_for(python, replacements, model):
+    """:func:`~tetherlib.core.rebuild.rebuild`, the copy named for the model (its own entry in numba's cache)."""
+    python = rebuild(python, replacements)
+    python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"
+    return python
 
 
 def deploy_range_for(model):
@@ -118,8 +123,7 @@ def deploy_range_for(model):
         return deploy_range
     with _by_model_lock:
         if model not in _by_model:
-            python = rebuild(deploy_range.py_func, {"deploy_one": _for_model(deploy_one, model, {})})
-            python.__qualname__ = f"{python.__qualname__}_{MODEL_NAMES[model]}"  # its own entry in numba's cache
+            python = _rebuild_for(deploy_range.py_func, {"deploy_one": _for_model(deploy_one, model, {})}, model)
             _by_model[model] = njit(cache=True, nogil=True, no_cfunc_wrapper=True)(python)
         return _by_model[model]
 

@@ -1,8 +1,8 @@
 """One kernel source, several compiled versions: a Python function re-created with other globals.
 
-A numba dispatcher keeps its Python function (``dispatcher.py_func``).  :func:`rebuild` re-creates
-such a function with the very same code object but some of the names it loads as globals bound
-to other objects, typically other dispatchers.  Two users:
+A kernel keeps its Python function (``kernel.py_func``, :mod:`~tetherlib.core.kernel`), as a numba
+dispatcher does.  :func:`rebuild` re-creates such a function with the very same code object but some of
+the names it loads as globals bound to other objects, typically other kernels.  Two users:
 
 * :mod:`~tetherlib.core.batch` compiles the stepper once per model of the equations of motion, the
   model's right-hand side in place of the generic one (the model is then a compile-time constant);
