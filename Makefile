@@ -16,7 +16,7 @@ PIP_INSTALL := $(PY) -m pip install --quiet --disable-pip-version-check --root-u
 $(STAMP): requirements.txt pyproject.toml
 	@echo "setting up $(VENV) from requirements.txt (uv, about 30 s the first time)"
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	@{ $(PIP_INSTALL) uv==$(UV_VERSION) && $(VENV)/bin/uv pip install --quiet --python $(PY) -r requirements.txt; } \
+	@{ $(PIP_INSTALL) uv==$(UV_VERSION) && $(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) -r requirements.txt; } \
 		>$(VENV)/install.log 2>&1 || { echo "uv failed (.venv/install.log): installing with pip (about 2.5 min)"; \
 		$(PIP_INSTALL) -r requirements.txt >>$(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }; }
 	@touch $(STAMP)
