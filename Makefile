@@ -12,8 +12,8 @@ export TETHERLIB_CACHE_DIR ?= $(CURDIR)/.cache/tetherlib
 ## requirements in parallel: ~30 s on an empty cache against pip's ~2.5 min). Its log goes to .venv/install.log,
 ## shown only if pip, the fallback when uv fails, fails too.
 ## --compile-bytecode, as pip does: else the first import of numba, SciPy or Jupyter compiles their sources, once, or
-## in every process where PYTHONDONTWRITEBYTECODE is set, as on this project's machine (2-5 s CPU for each chapter's
-## kernel, 1.4 s for each `tetherlib` command). 14 s more to set up, 17 s less for `make book` (README, "Two commands").
+## in every process where PYTHONDONTWRITEBYTECODE is set, as on this project's machine (3-4 s CPU for each chapter's
+## kernel, 1.3 s for each `tetherlib` command). 14 s more to set up, 17 s less for `make book` (README, "Two commands").
 UV_VERSION := 0.13.8
 PIP_INSTALL := $(PY) -m pip install --quiet --disable-pip-version-check --root-user-action=ignore
 $(STAMP): requirements.txt pyproject.toml

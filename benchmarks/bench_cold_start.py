@@ -131,6 +131,19 @@ def count_instructions(env, cwd):
         print(f"  {label}: {total / 1e9:.2f} (Python {python / 1e9:.2f}, LLVM {llvm / 1e9:.2f})", flush=True)
 
 
+def bytecode():
+    """Whether numba's modules have their .pyc files (the Makefile's `uv pip install --compile-bytecode`): without
+    them every import compiles numba's sources, once, or every time where PYTHONDONTWRITEBYTECODE is set."""
+    import importlib.util
+
+    import numba
+
+    source = numba.__file__
+    written = os.path.exists(importlib.util.cache_from_source(source))
+    never = " (PYTHONDONTWRITEBYTECODE is set: never written)" if sys.flags.dont_write_bytecode else ""
+    return f"numba's bytecode {'compiled' if written else 'not compiled' + never}"
+
+
 def run(code, env, cwd):
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True,
                          check=True)
@@ -149,7 +162,7 @@ def main():
     if args.source:  # first on sys.path: `python -c` puts the working folder there
         cwd = env["PYTHONPATH"] = os.path.abspath(args.source)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; tetherlib from "
-          f"{args.source or 'this checkout'}")
+          f"{args.source or 'this checkout'}; {bytecode()}")
     if args.instructions:
         count_instructions(env, cwd)
         return
