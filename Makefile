@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 export TETHERLIB_CACHE_DIR ?= $(CURDIR)/.cache/tetherlib
 
-.PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab
+.PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab bytecode
 
 ## Quiet: one line while uv works (pinned below; installed into the venv by pip, it fetches and unpacks the
 ## requirements in parallel: ~30 s on an empty cache against pip's ~2.5 min). Its log goes to .venv/install.log,
@@ -26,6 +26,11 @@ $(STAMP): requirements.txt pyproject.toml
 
 venv: $(STAMP)
 
+## tetherlib's own bytecode, for the same reason (an editable install is not compiled): 0.15 s off every
+## `import tetherlib` where PYTHONDONTWRITEBYTECODE is set; a few milliseconds when it is up to date.
+bytecode: $(STAMP)
+	@$(PY) -m compileall -q tetherlib >/dev/null
+
 ## Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).
 browser-deps:
 	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
@@ -37,30 +42,30 @@ node_modules: package.json package-lock.json
 
 ## Every chapter run by papermill (two at a time), then the HTML book in _build/html (offline: no CDN).
 ## One line per chapter and a summary.
-book: $(STAMP) node_modules
+book: $(STAMP) node_modules bytecode
 	@$(PY) tools/build_book.py
 
 ## Every test (library, CLI, chapters, browser) and the 15 slowest. The chapter and browser tests check
 ## the book `make book` built when it is newer than its sources, else a draft built at fast parameters;
 ## both use the same cache ($(TETHERLIB_CACHE_DIR)).
-test: $(STAMP) node_modules browser-deps
+test: $(STAMP) node_modules browser-deps bytecode
 	$(PY) -m pytest --durations=15
 
 ## JupyterLab on the book's notebooks: server, widget front-ends and the python3 kernel all from .venv
 ## (jupyter_client runs a kernelspec's "python" as the server's own interpreter). Options: LAB_ARGS="--no-browser --port=8899".
 LAB_ARGS ?=
 LAB_ROOT ?= $(CURDIR)/book
-lab: $(STAMP)
+lab: $(STAMP) bytecode
 	JUPYTER_PREFER_ENV_PATH=1 PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/jupyter-lab --ServerApp.root_dir="$(LAB_ROOT)" \
 	    --MappingKernelManager.default_kernel_name=python3 $$( [ "$$(id -u)" = 0 ] && echo --allow-root ) $(LAB_ARGS)
 
 ## The fast subset while developing.
-test-quick: $(STAMP)
+test-quick: $(STAMP) bytecode
 	$(PY) -m pytest -m "not slow and not book and not browser"
 
 ## Speed figures quoted in the README; first, maps against the baseline commit recorded in
 ## benchmarks/baseline_commit.txt (alternating processes), so that a slowdown shows the day it lands.
-bench: $(STAMP)
+bench: $(STAMP) bytecode
 	$(PY) benchmarks/bench_regression.py
 	$(PY) benchmarks/bench_deployment.py
 	$(PY) benchmarks/bench_distributed.py
