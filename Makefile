@@ -26,8 +26,9 @@ $(STAMP): requirements.txt pyproject.toml
 
 venv: $(STAMP)
 
-## tetherlib's own bytecode, for the same reason (an editable install is not compiled): 0.15 s off every
-## `import tetherlib` where PYTHONDONTWRITEBYTECODE is set; a few milliseconds when it is up to date.
+## tetherlib's own bytecode, for the same reason (an editable install is not compiled): 0.2 billion instructions
+## (about 0.06 s) off each `import tetherlib, tetherlib.cli` where PYTHONDONTWRITEBYTECODE is set; a few
+## milliseconds when it is up to date.
 bytecode: $(STAMP)
 	@$(PY) -m compileall -q tetherlib >/dev/null
 
