@@ -28,9 +28,9 @@ venv: $(STAMP)
 
 ## tetherlib's own bytecode, for the same reason (an editable install is not compiled): 0.2 billion instructions
 ## (about 0.06 s) off each `import tetherlib, tetherlib.cli` where PYTHONDONTWRITEBYTECODE is set; a few
-## milliseconds when it is up to date.
+## milliseconds when it is up to date. A file that does not compile is left to the import, which says why.
 bytecode: $(STAMP)
-	@$(PY) -m compileall -q tetherlib >/dev/null
+	@$(PY) -m compileall -q tetherlib >/dev/null || true
 
 ## Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).
 browser-deps:
