@@ -136,9 +136,7 @@ def bytecode():
     them every import compiles numba's sources, once, or every time where PYTHONDONTWRITEBYTECODE is set."""
     import importlib.util
 
-    import numba
-
-    source = numba.__file__
+    source = importlib.util.find_spec("numba").origin  # found, not imported
     written = os.path.exists(importlib.util.cache_from_source(source))
     never = " (PYTHONDONTWRITEBYTECODE is set: never written)" if sys.flags.dont_write_bytecode else ""
     return f"numba's bytecode {'compiled' if written else 'not compiled' + never}"

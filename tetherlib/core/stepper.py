@@ -430,8 +430,6 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     return math.nan, FAILED, accepted, t, recorded, (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
 
 
-
-
 def method_constants():
     """Every constant of :func:`deploy` by name: tableau, dense output, step controller, outcome codes.
 
