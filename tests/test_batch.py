@@ -123,3 +123,30 @@ def test_an_empty_batch_is_a_no_op():
     empty = (np.empty(0), np.empty(0, np.int8), np.empty(0, np.int64), np.empty(0), np.empty((0, 6)))
     batch.deploy_many(LP0, TENSION, DRAG, np.empty(0, np.int64), np.empty(0), np.empty(0), 1e-5, 1e-6, 1e-9,
                       100, LINEAR, 0.0, 0.5, 0.0, 0, *empty)
+
+
+def test_a_first_batch_compiles_on_the_calling_thread_before_any_helper_starts(monkeypatch):
+    """The first call integrates nothing (``first`` = the count), on the caller's thread, with the collector
+    paused if that dispatcher has yet to compile; only then do the helpers start on their slices."""
+    import gc
+    import threading
+
+    calls = []
+
+    class Recording:  # deploy_range_for's dispatcher, as far as deploy_many sees it
+        compiled = False
+
+        def __call__(self, first, stride, *arguments):
+            calls.append((first, stride, threading.current_thread() is threading.main_thread(), gc.isenabled()))
+            self.compiled = True
+
+    dispatcher = Recording()
+    monkeypatch.setattr(batch, "deploy_range_for", lambda model: dispatcher)
+    monkeypatch.setattr(batch, "uncompiled", lambda dispatcher: not dispatcher.compiled)
+    monkeypatch.setattr(batch, "thread_count", lambda: 2)
+    run_batch(LINEAR, 0.0, 0.5, 0)
+    assert calls[0] == (COUNT, 1, True, False)
+    assert sorted(call[:2] for call in calls[1:]) == [(0, 2), (1, 2)] and all(call[3] for call in calls[1:])
+    calls.clear()
+    run_batch(LINEAR, 0.0, 0.5, 0)  # compiled: no empty call
+    assert sorted(call[:2] for call in calls) == [(0, 2), (1, 2)] and gc.isenabled()

@@ -1,6 +1,12 @@
 """Kernels (tetherlib.core.kernel): compiled into the dispatcher that calls them, same results as Python."""
 
+import gc
+import json
 import math
+import os
+import struct
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,7 +16,7 @@ from numba.types import float64
 
 from tetherlib.core import stepper
 from tetherlib.core.equations import cartesian_from_spherical, rhs_cartesian
-from tetherlib.core.kernel import STATE, kernel
+from tetherlib.core.kernel import STATE, collector_paused, kernel, uncompiled
 
 STATE_0 = (1.01e-3, 1.8, 0.4, 0.0, -0.3, 0.0)
 
@@ -66,3 +72,91 @@ def test_a_kernel_keeps_its_python_functions_name_and_documentation():
     assert stepper.deploy.__name__ == "deploy" and stepper.deploy.__doc__ == stepper.deploy.py_func.__doc__
     assert stepper.deploy.signature.return_type.types[-1] == STATE
     assert "deploy" in repr(stepper.deploy) and math.isfinite(inverse(2.0))
+
+
+# Maps and trajectories through every model and event detector, each array as the hex of its bytes (so that
+# -0.0 and 0.0, or two NaNs of different payload, are told apart).
+STEPPER_RUNS = """
+import tetherlib
+
+
+def stepper_runs():
+    runs = {}
+    for name, options in (("linear", {}), ("spherical", {"formulation": "spherical"}), ("drag", {"drag": 0.3}),
+                          ("exact", {"gravity": "exact", "length_ratio": 0.01, "mass_fraction": 0.8}),
+                          ("massive", {"tether_mass_ratio": 0.2})):
+        result = tetherlib.deployment_map(1.8332, 2.1891, step_deg=45, **options)
+        runs[name] = [result.final_length, result.outcome, result.steps, result.duration]
+    for checks in (0, 1, 3):
+        result = tetherlib.trajectory(0.5, 0.1, 10, 20, event_checks=checks, rtol=1e-6, atol=1e-9)
+        runs[f"trajectory, event_checks={checks}"] = [result.time, result.state]
+    return {name: [array.tobytes().hex() for array in arrays] for name, arrays in runs.items()}
+"""
+
+
+def test_the_compiled_stepper_is_its_python_source_bit_for_bit():
+    """numba's machine code (the kernels compiled into each model's dispatcher, optimised by LLVM once, min and
+    max as kernels) against the very source run by CPython (``NUMBA_DISABLE_JIT=1``, in a process of its own)."""
+    python = subprocess.run([sys.executable, "-c", STEPPER_RUNS + "import json; print(json.dumps(stepper_runs()))"],
+                            env=dict(os.environ, NUMBA_DISABLE_JIT="1"), capture_output=True, text=True, check=True)
+    want = json.loads(python.stdout)
+    namespace = {}
+    exec(STEPPER_RUNS, namespace)
+    got = namespace["stepper_runs"]()
+    assert got.keys() == want.keys() and len(got) == 8
+    for name in want:
+        assert got[name] == want[name], name
+
+
+SPECIAL = (0.0, -0.0, 1.5, -2.0, math.inf, -math.inf, math.nan)
+
+
+def _bits(x):
+    return struct.pack("<d", x)
+
+
+def test_min_and_max_are_pythons_for_two_floats():
+    """The kernels in place of numba's builtins: the first argument unless the second is smaller (larger), as
+    Python's min and max, for signed zeros, infinities and NaN too."""
+    pairs = [(a, b) for a in SPECIAL for b in SPECIAL]
+    compiled = njit(lambda a, b: (stepper._min(a, b), stepper._max(a, b)))
+    for a, b in pairs:
+        low, high = compiled(a, b)
+        assert (_bits(low), _bits(high)) == (_bits(min(a, b)), _bits(max(a, b))), (a, b)
+        assert (_bits(stepper._min(a, b)), _bits(stepper._max(a, b))) == (_bits(min(a, b)), _bits(max(a, b)))
+
+
+def test_the_collector_is_paused_for_the_duration_only_and_left_as_the_caller_had_it():
+    with collector_paused():
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    with pytest.raises(ZeroDivisionError), collector_paused():
+        1.0 / 0.0
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with collector_paused():
+            pass
+        assert not gc.isenabled()  # a collector the caller switched off stays off
+    finally:
+        gc.enable()
+
+
+def test_a_dispatcher_is_uncompiled_until_its_first_call_and_a_kernel_pauses_the_collector_for_it(monkeypatch):
+    compiled = njit(lambda x: 2.0 * x)
+    assert uncompiled(compiled) and not uncompiled(compiled.py_func)
+    compiled(1.0)
+    assert not uncompiled(compiled)
+    seen = []
+
+    def recording(x):
+        seen.append(gc.isenabled())
+        return x
+
+    twice = kernel(float64(float64))(lambda x: 2.0 * x)
+    monkeypatch.setattr(twice, "_dispatcher", recording)  # stands for its dispatcher: not a numba one
+    assert twice(1.5) == 1.5 and seen == [True]
+    fresh = njit(lambda x: 3.0 * x)
+    monkeypatch.setattr(twice, "_dispatcher", fresh)
+    monkeypatch.setattr(gc, "disable", lambda: seen.append("paused"))
+    assert twice(1.5) == 4.5 and seen == [True, "paused"]

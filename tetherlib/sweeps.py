@@ -20,7 +20,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from . import cache as disk_cache
 from ._validation import (
@@ -335,6 +334,8 @@ def _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progre
     results = [_load_chunk(key, lp0.size, keep_maps, map_shape) if cache else None
                for key, (lp0, _) in zip(keys, chunks)]
     todo = [i for i, stored in enumerate(results) if stored is None]
+    from tqdm.auto import tqdm  # here, not at the top: its import (asyncio's with it) is 7 % of `import tetherlib`
+
     with contextlib.ExitStack() as stack:
         if scheduler is not None and todo:  # connect (or fail, in scheduler_timeout) before the bar starts
             scheduler = stack.enter_context(connect(scheduler, scheduler_timeout))

@@ -27,7 +27,7 @@ from numba.types import Array, float64, int8, int64, none
 
 from . import stepper
 from .equations import EXACT, LINEAR, MASSIVE, SPHERICAL
-from .kernel import FLOATS, STATES, Kernel, kernel
+from .kernel import FLOATS, STATES, Kernel, collector_paused, kernel, uncompiled
 from .rebuild import global_names, rebuild
 from .stepper import deploy
 
@@ -167,6 +167,17 @@ def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initi
                  float(tether_mass), int(event_checks), np.empty(0), np.empty((0, 6)), final_length, outcome, steps,
                  final_time, end_state)
     deploy_range = deploy_range_for(int(model))
+    if uncompiled(deploy_range):
+        # Compiled (or loaded from numba's cache) here, by a call that integrates nothing, before any helper
+        # starts: else whichever thread calls first compiles, and on a helper thread the compilation takes
+        # 45 % more page faults (a first map: 37 000 against 25 000, 0.1-0.2 s more system time).
+        with collector_paused():
+            deploy_range(count, 1, *arguments)
+    _run(deploy_range, arguments, count)
+
+
+def _run(deploy_range, arguments, count):
+    """:func:`deploy_many`'s trajectories, on as many threads as are worth it."""
     threads = min(thread_count(), count // TRAJECTORIES_PER_THREAD)
     if threads <= 1:
         deploy_range(0, 1, *arguments)

@@ -17,12 +17,15 @@ function under ``NUMBA_DISABLE_JIT=1``.  ``kernel.py_func`` is the Python functi
 that recompile it (:mod:`~tetherlib.core.batch`, :mod:`~tetherlib.core.cuda`).
 """
 
+import contextlib
 import functools
+import gc
 import threading
 import weakref
 
 from numba import njit, types
 from numba.core import compiler, targetconfig
+from numba.core.dispatcher import Dispatcher
 from numba.core.imputils import lower_builtin
 from numba.core.typing.templates import ConcreteTemplate, infer_global
 
@@ -60,13 +63,30 @@ class Kernel:
 
     def _compile(self, context, library):
         """Type and lower the function into ``library`` (as numba's ``compile_subroutine``, without a library of
-        its own, which numba would optimise and emit on its own before linking it); its function descriptor."""
+        its own, which numba would optimise and emit on its own before linking it); its function descriptor.
+
+        The function's IR is linked into the library as it was lowered: LLVM optimises it once, with the whole
+        dispatcher, instead of also on its own first (the function passes numba runs on each module it adds, the
+        library's ``_optimize_functions``, set aside here for the duration; 4 % of a first map's instructions).
+        Optimisation passes change no floating-point operation (numba does not ask for fast math), so the bits
+        are the same (``tests/test_kernel.py``).
+        """
         flags = compiler.Flags()
         flags.no_compile = flags.no_cpython_wrapper = flags.no_cfunc_wrapper = True
         stack = targetconfig.ConfigStack()  # the calling kernel's flags: reference counting of arrays
         flags.nrt = bool(stack) and stack.top().is_set("nrt") and stack.top().nrt
-        return compiler.compile_internal(context.typing_context, context, library, self.py_func, self.signature.args,
-                                         self.signature.return_type, flags, locals={}).fndesc
+        outer = library.__dict__.get("_optimize_functions")  # a kernel compiled inside another's compilation
+        library._optimize_functions = _linked_as_lowered
+        try:
+            fndesc = compiler.compile_internal(context.typing_context, context, library, self.py_func,
+                                               self.signature.args, self.signature.return_type, flags,
+                                               locals={}).fndesc
+        finally:
+            if outer is None:
+                del library._optimize_functions
+            else:
+                library._optimize_functions = outer
+        return fndesc
 
     @property
     def dispatcher(self):
@@ -77,10 +97,43 @@ class Kernel:
             return self._dispatcher
 
     def __call__(self, *args):
-        return (self._dispatcher or self.dispatcher)(*args)
+        dispatcher = self._dispatcher or self.dispatcher
+        if uncompiled(dispatcher):
+            with collector_paused():
+                return dispatcher(*args)
+        return dispatcher(*args)
 
     def __repr__(self):
         return f"<kernel {self.__qualname__} {self.signature}>"
+
+
+@contextlib.contextmanager
+def collector_paused():
+    """Python's cyclic garbage collector off for the duration, then on again (if it was on).
+
+    While numba compiles a map's stepper, the collector would run some 300 times, walking the compiler's
+    hundreds of thousands of young objects to free 28 000 (0.16 s of a first map's 2.6 s); paused, the first
+    collection after the compilation frees 92 000 in 0.09 s, and peak memory is 2 MB higher (README, "First run").
+    """
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+
+
+def uncompiled(dispatcher):
+    """Whether the numba ``dispatcher`` has yet to compile (or load from numba's cache) anything; False for a plain
+    function (``NUMBA_DISABLE_JIT=1``)."""
+    return isinstance(dispatcher, Dispatcher) and not dispatcher.overloads
+
+
+def _linked_as_lowered(module):
+    """In place of a library's ``_optimize_functions`` while a kernel compiles: nothing (the module already has the
+    target's data layout, which is all numba's function passes set before optimising)."""
 
 
 def kernel(signature):

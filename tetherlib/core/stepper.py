@@ -108,6 +108,21 @@ RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MAS
 """Model code → the right-hand side of that model alone, with ``_f``'s arguments."""
 
 
+# numba compiles the builtins min and max as dispatchers of their own, each optimised and emitted on its own
+# (1 % of a first map's instructions); these are kernels, with the builtins' semantics for two floats (NaN and
+# signed zeros included: tests/test_kernel.py).
+@kernel(float64(float64, float64))
+def _min(a, b):
+    """min(a, b): ``a`` unless ``b < a``."""
+    return b if b < a else a
+
+
+@kernel(float64(float64, float64))
+def _max(a, b):
+    """max(a, b): ``a`` unless ``b > a``."""
+    return b if b > a else a
+
+
 @kernel(STATE(float64, STATE))
 def _times(a, k):
     """a·k for a 6-tuple k."""
@@ -125,7 +140,7 @@ def _rms_norm(v, a, b, rtol, atol):
     """√(Σ (v_i / s_i)² / 6), s_i = atol + rtol·max(|a_i|, |b_i|): SciPy's error norm (a = b in the initial step)."""
     total = 0.0
     for i in range(6):
-        ratio = v[i] / (atol + rtol * max(abs(a[i]), abs(b[i])))
+        ratio = v[i] / (atol + rtol * _max(abs(a[i]), abs(b[i])))
         total += ratio * ratio
     return math.sqrt(total / 6.0)
 
@@ -149,10 +164,10 @@ def initial_step(state, derivative, tension, drag, rtol, atol, model, length_rat
     probe = _f(_plus_times(state, h0, derivative), tension, drag, model, length_ratio, mass_fraction, tether_mass)
     d2 = _rms_norm(_plus_times(probe, -1.0, derivative), state, state, rtol, atol) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
+        h1 = _max(1e-6, h0 * 1e-3)
     else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 5.0)
-    return min(100.0 * h0, h1)
+        h1 = (0.01 / _max(d1, d2)) ** (1.0 / 5.0)
+    return _min(100.0 * h0, h1)
 
 
 @kernel(STATE(float64, STATE, STATE, STATE, STATE, STATE, STATE, float64, float64, float64, float64, float64, float64))
@@ -350,12 +365,12 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     k1 = _f(y, tension, drag, model, length_ratio, mass_fraction, tether_mass)
     t = 0.0
     recorded = _record(times_out, states_out, 0, t, y)
-    h = min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass),
-            max_step)
+    h = _min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass),
+             max_step)
     accepted = 0
     rejected_last = False
     for _ in range(max_steps):
-        if h <= 10.0 * 2.220446049250313e-16 * max(abs(t), 1e-300) or not math.isfinite(h):
+        if h <= 10.0 * 2.220446049250313e-16 * _max(abs(t), 1e-300) or not math.isfinite(h):
             break
         # The stages: y + h Σ_j a_ij k_j, the sum in the order of the tableau's row.
         k2 = _f(_plus_times(y, h * A21, k1), tension, drag, model, length_ratio, mass_fraction, tether_mass)
@@ -380,7 +395,7 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
             rejected_last = True
             continue
         if error_norm >= 1.0:
-            h *= max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+            h *= _max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
             rejected_last = True
             continue
         accepted += 1
@@ -422,11 +437,11 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         if error_norm == 0.0:
             factor = MAX_FACTOR
         else:
-            factor = min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+            factor = _min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
         if rejected_last:
-            factor = min(1.0, factor)
+            factor = _min(1.0, factor)
         rejected_last = False
-        h = min(h * factor, max_step)
+        h = _min(h * factor, max_step)
     return math.nan, FAILED, accepted, t, recorded, (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
 
 
