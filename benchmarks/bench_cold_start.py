@@ -55,7 +55,7 @@ def end(name):
     if stack:
         stack[-1][1] += total
 
-class Compile(event.Listener):  # a numba dispatcher: the kernel of a map, and numba's own max and min
+class Compile(event.Listener):  # a numba dispatcher: the kernel of a map (and any of numba's own it calls)
     def on_start(self, ev):
         start()
 
