@@ -75,18 +75,15 @@ class Kernel:
         flags.no_compile = flags.no_cpython_wrapper = flags.no_cfunc_wrapper = True
         stack = targetconfig.ConfigStack()  # the calling kernel's flags: reference counting of arrays
         flags.nrt = bool(stack) and stack.top().is_set("nrt") and stack.top().nrt
-        outer = library.__dict__.get("_optimize_functions")  # a kernel compiled inside another's compilation
+        nested = "_optimize_functions" in vars(library)  # a kernel compiled inside another's compilation
         library._optimize_functions = _linked_as_lowered
         try:
-            fndesc = compiler.compile_internal(context.typing_context, context, library, self.py_func,
-                                               self.signature.args, self.signature.return_type, flags,
-                                               locals={}).fndesc
+            return compiler.compile_internal(context.typing_context, context, library, self.py_func,
+                                             self.signature.args, self.signature.return_type, flags,
+                                             locals={}).fndesc
         finally:
-            if outer is None:
+            if not nested:
                 del library._optimize_functions
-            else:
-                library._optimize_functions = outer
-        return fndesc
 
     @property
     def dispatcher(self):
@@ -115,14 +112,13 @@ def collector_paused():
     hundreds of thousands of young objects to free 28 000 (0.16 s of a first map's 2.6 s); paused, the first
     collection after the compilation frees 92 000 in 0.09 s, and peak memory is 2 MB higher (README, "First run").
     """
-    if not gc.isenabled():
-        yield
-        return
+    enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
-        gc.enable()
+        if enabled:
+            gc.enable()
 
 
 def uncompiled(dispatcher):
