@@ -115,7 +115,7 @@ def test_failed_runs_come_back_as_failed(monkeypatch):
 def test_the_thread_pool_is_started_again_in_a_forked_child(monkeypatch):
     pool = batch._thread_pool(1)
     assert batch._thread_pool(1) is pool
-    monkeypatch.setattr(batch, "_pool", (-1, pool))  # as a child of fork() finds it: the threads are gone
+    monkeypatch.setattr(batch, "_pool", (-1, pool, 1))  # as a child of fork() finds it: the threads are gone
     assert batch._thread_pool(1) is not pool
 
 

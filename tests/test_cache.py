@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 import shutil
 import subprocess
 import sys
@@ -102,3 +103,49 @@ def test_cache_and_output_files_get_the_usual_permissions(cache_dir, tmp_path, u
     expected = 0o666 & ~umask
     for path in [*_chunk_files(cache_dir), tmp_path / "out.npz"]:
         assert os.stat(path).st_mode & 0o777 == expected, (path, oct(os.stat(path).st_mode))
+
+
+STALE_RUN = """
+import json, tetherlib
+result = tetherlib.deployment_map(2.0, 1.4, step_deg=30)
+swept = tetherlib.sweep([1.0, 2.0], [1.0], step_deg=30, progress=False)
+print(json.dumps({"package": tetherlib.__file__, "steps": int(result.steps.sum()), "ad": result.average_deployment.hex(),
+                  "sweep": [value.hex() for value in swept.average_deployment.ravel()],
+                  "computed": swept.chunks_computed}))
+"""
+
+
+@pytest.mark.slow
+def test_an_edited_kernel_takes_effect_with_numbas_cache_warm_and_no_old_sweep_is_served(tmp_path):
+    """A kernel constant edited in a copy of the package whose numba cache is warm: the next run integrates with
+    the new value (as a copy with an empty cache does), and recomputes the sweep cached under the old kernels."""
+    package = pathlib.Path(tetherlib.__file__).parent
+    ignore = shutil.ignore_patterns("__pycache__", "studies", "*.nbi", "*.nbc")
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT", "PYTHONPATH")}
+    env["TETHERLIB_CACHE_DIR"] = str(tmp_path / "sweeps")
+
+    def run(root):
+        done = subprocess.run([sys.executable, "-c", STALE_RUN], cwd=tmp_path, env=dict(env, PYTHONPATH=str(root)),
+                              capture_output=True, text=True, timeout=300, check=True)
+        report = json.loads(done.stdout)
+        assert report["package"] == str(root / "tetherlib" / "__init__.py")
+        return report
+
+    def edit(root):
+        stepper = root / "tetherlib" / "core" / "stepper.py"
+        text = stepper.read_text()
+        assert text.count("SAFETY = 0.9\n") == 1
+        stepper.write_text(text.replace("SAFETY = 0.9\n", "SAFETY = 0.8\n"))
+
+    warm, fresh = tmp_path / "warm", tmp_path / "fresh"
+    shutil.copytree(package, warm / "tetherlib", ignore=ignore)
+    first = run(warm)
+    assert list((warm / "tetherlib" / "core" / "__pycache__").glob("*.nbi")) and first["computed"] >= 1
+    again = run(warm)
+    assert again == dict(first, computed=0)  # the sweep read back from its cache
+    edit(warm)
+    edited = run(warm)
+    assert edited["steps"] != first["steps"] and edited["computed"] == first["computed"]
+    shutil.copytree(package, fresh / "tetherlib", ignore=ignore)
+    edit(fresh)
+    assert run(fresh) == dict(edited, package=str(fresh / "tetherlib" / "__init__.py"), computed=0)

@@ -160,3 +160,30 @@ def test_a_dispatcher_is_uncompiled_until_its_first_call_and_a_kernel_pauses_the
     monkeypatch.setattr(twice, "_dispatcher", fresh)
     monkeypatch.setattr(gc, "disable", lambda: seen.append("paused"))
     assert twice(1.5) == 4.5 and seen == [True, "paused"]
+
+
+def test_where_numba_lacks_what_kernels_need_they_are_plain_njit_functions_with_the_same_bits():
+    """numba's internals (tetherlib.core._numba) not as expected, as after a numba release changed one's arguments:
+    every kernel is an ordinary ``@njit`` function of its signature, and every map and trajectory is the same bits."""
+    renamed = ("import numba.core.compiler as compiler\noriginal = compiler.compile_internal\n"
+               "compiler.compile_internal = lambda *arguments, **keywords: original(*arguments, **keywords)\n")
+    report = ("from tetherlib.core import _numba, stepper\nfrom numba.extending import is_jitted\n"
+              "import json; print(json.dumps([_numba.INLINE, _numba.REASON, is_jitted(stepper.deploy), "
+              "stepper_runs()]))")
+    plain = subprocess.run([sys.executable, "-c", renamed + STEPPER_RUNS + report], capture_output=True, text=True,
+                           check=True)
+    inline, reason, jitted, want = json.loads(plain.stdout)
+    assert not inline and reason == "numba's compiler.compile_internal takes other arguments" and jitted
+    namespace = {}
+    exec(STEPPER_RUNS, namespace)
+    got = namespace["stepper_runs"]()
+    assert got.keys() == want.keys() and len(got) == 8
+    for name in want:
+        assert got[name] == want[name], name
+
+
+def test_numbas_internals_are_found_here():
+    from tetherlib.core import _numba
+
+    assert _numba.INLINE and _numba.OPTIMISE_ONCE and _numba.REASON == ""
+    assert isinstance(stepper.deploy, type(inverse))  # a Kernel, compiled into its callers

@@ -18,7 +18,6 @@ file, not writable) is one :class:`CacheWarning` from :func:`usable_dir`, and th
 caller runs without the cache; a read-only folder is still read.
 """
 
-import functools
 import hashlib
 import json
 import os
@@ -28,7 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-KERNEL_DIR = Path(__file__).resolve().parent / "core"
+from .core.kernel import SOURCES, digest_sources
+
+KERNEL_DIR = SOURCES
 """The folder whose ``*.py`` sources :func:`kernel_hash` digests."""
 
 
@@ -98,17 +99,10 @@ def _warn_unusable(reason, consequence="running without the cache", once=False):
     warnings.warn(f"{reason}; {consequence}", CacheWarning, stacklevel=3)
 
 
-@functools.lru_cache(maxsize=None)
-def _digest_sources(folder):
-    digest = hashlib.sha256()
-    for path in sorted(Path(folder).glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
-
-
 def kernel_hash():
-    """SHA-256 (hex) of the kernel sources, the files ``tetherlib/core/*.py`` (read once per process)."""
-    return _digest_sources(str(KERNEL_DIR))
+    """SHA-256 (hex) of the kernel sources, the files ``tetherlib/core/*.py`` (read once per process; the very
+    digest that names numba's cache files, :func:`~tetherlib.core.kernel.source_hash`)."""
+    return digest_sources(str(KERNEL_DIR))
 
 
 def cache_key(kind, **inputs):

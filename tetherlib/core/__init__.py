@@ -6,6 +6,8 @@
 * :mod:`~tetherlib.core.stepper` — Dormand–Prince 5(4) with terminal events located
   on its dense output;
 * :mod:`~tetherlib.core.grid` — the grid of initial positions and its symmetries;
+* :mod:`~tetherlib.core.kernel` — how kernels are compiled (into their callers) and cached (named for
+  the kernel sources); :mod:`~tetherlib.core._numba`, the one module that reaches into numba's internals;
 * :mod:`~tetherlib.core.batch` — many trajectories on all cores (a ``nogil`` loop on a few threads),
   compiled once per model of the equations of motion;
 * :mod:`~tetherlib.core.rebuild` — a kernel's Python function re-created with other callees;

@@ -3,8 +3,8 @@
 :func:`deploy_range` is a serial numba loop over every ``stride``-th trajectory that releases the
 GIL (``nogil``); :func:`deploy_many` runs one such slice per thread on a few Python threads.  Each
 trajectory is independent of the others, so the results do not depend on the number of threads.
-This replaces numba's ``prange``, whose parallel machinery cost 1.8 s of compile time on the first
-run and its OpenMP threads' spinning some CPU per map (README, "Speed" and "First run").
+This replaces numba's ``prange``, whose parallel machinery costs seconds of compile time on the first
+run and its OpenMP threads' spinning some CPU per map.
 
 :func:`deploy_many` runs :func:`deploy_range_for` ``(model)``: the same code compiled once per model of the
 equations of motion, on first use, with that model's right-hand side called directly where
@@ -22,12 +22,12 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import config, njit
-from numba.core.dispatcher import Dispatcher
+from numba.extending import is_jitted
 from numba.types import Array, float64, int8, int64, none
 
 from . import stepper
 from .equations import EXACT, LINEAR, MASSIVE, SPHERICAL
-from .kernel import FLOATS, STATES, Kernel, collector_paused, kernel, uncompiled
+from .kernel import FLOATS, STATES, cached_njit, collector_paused, is_kernel, kernel, make_kernel, python_function, uncompiled
 from .rebuild import global_names, rebuild
 from .stepper import deploy
 
@@ -61,7 +61,7 @@ def deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, ini
         end_state[k, i] = result[5][i]
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)  # not cached: maps run its copies of deploy_range_for
 def deploy_range(first, stride, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
                  rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks,
                  no_times, no_states, final_length, outcome, steps, final_time, end_state):
@@ -93,15 +93,15 @@ def _for_model(function, model, built):
     if function is stepper._f:
         function = stepper.RHS_OF_MODEL[model]
     if function not in built:
-        python = function.py_func
+        python = python_function(function)
         replacements = {}
         for name in global_names(python.__code__):
             callee = python.__globals__.get(name)
-            if isinstance(callee, Kernel) and (rebuilt := _for_model(callee, model, built)) is not callee:
+            if is_kernel(callee) and (rebuilt := _for_model(callee, model, built)) is not callee:
                 replacements[name] = rebuilt
         built[function] = function
         if replacements:
-            built[function] = Kernel(_rebuild_for(python, replacements, model), function.signature)
+            built[function] = make_kernel(_rebuild_for(python, replacements, model), function.signature)
     return built[function]
 
 
@@ -119,27 +119,27 @@ def deploy_range_for(model):
     (:data:`~tetherlib.core.stepper.RHS_OF_MODEL`) in place of ``_f``, which picks one by ``model`` at every
     stage (:func:`_for_model`).
     """
-    if not isinstance(deploy_range, Dispatcher):  # NUMBA_DISABLE_JIT=1: plain Python, nothing to specialise
+    if not is_jitted(deploy_range):  # NUMBA_DISABLE_JIT=1: plain Python, nothing to specialise
         return deploy_range
     with _by_model_lock:
         if model not in _by_model:
             python = _rebuild_for(deploy_range.py_func, {"deploy_one": _for_model(deploy_one, model, {})}, model)
-            _by_model[model] = njit(cache=True, nogil=True, no_cfunc_wrapper=True)(python)
+            _by_model[model] = cached_njit(python, nogil=True, no_cfunc_wrapper=True)
         return _by_model[model]
 
 
-_pool = (None, None)
-"""(process id, thread pool): the pool is started on first use, and again in a forked child."""
+_pool = (None, None, 0)
+"""(process id, thread pool, its number of threads): started on first use, again in a forked child or for more threads."""
 _pool_lock = threading.Lock()
 
 
 def _thread_pool(workers):
     global _pool
     with _pool_lock:
-        pid, pool = _pool
-        if pool is None or pid != os.getpid() or pool._max_workers < workers:
+        pid, pool, size = _pool
+        if pool is None or pid != os.getpid() or size < workers:
             pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="tetherlib")
-            _pool = (os.getpid(), pool)
+            _pool = (os.getpid(), pool, workers)
         return pool
 
 
@@ -169,8 +169,8 @@ def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initi
     deploy_range = deploy_range_for(int(model))
     if uncompiled(deploy_range):
         # Compiled (or loaded from numba's cache) here, by a call that integrates nothing, before any helper
-        # starts: else whichever thread calls first compiles, and on a helper thread the compilation takes
-        # 45 % more page faults (a first map: 37 000 against 25 000, 0.1-0.2 s more system time).
+        # starts: else whichever thread calls first compiles, and a compilation on a helper thread takes
+        # markedly more page faults, hence system time.
         with collector_paused():
             deploy_range(count, 1, *arguments)
     _run(deploy_range, arguments, count)

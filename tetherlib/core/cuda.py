@@ -16,7 +16,7 @@ same kernel runs on numba's CUDA simulator, as plain Python on the CPU.
 import numpy as np
 
 from .batch import deploy_one
-from .kernel import Kernel
+from .kernel import is_kernel, python_function
 from .rebuild import global_names, rebuild
 
 THREADS_PER_BLOCK = 128
@@ -59,15 +59,15 @@ def device_function(kernel):
     if kernel in _rebuilt:
         return _rebuilt[kernel][1]
     cuda = _numba_cuda()
-    function = kernel.py_func
+    function = python_function(kernel)
     for cell in function.__closure__ or ():
-        if isinstance(cell.cell_contents, Kernel):
+        if is_kernel(cell.cell_contents):
             raise TypeError(f"{function.__qualname__} closes over a kernel; make it a global")
     replacements = {name: device_function(value) for name in global_names(function.__code__)
-                    if isinstance(value := function.__globals__.get(name), Kernel)}
+                    if is_kernel(value := function.__globals__.get(name))}
     python = rebuild(function, replacements)
     # No numba-IR inlining: NVVM inlines every call at -O3 anyway (the PTX calls only libdevice's slow
-    # paths), and the kernel compiles in 7 s instead of the 51 s it took with numba's inlining.
+    # paths), and numba's inlining would make the kernel several times slower to compile.
     compiled = cuda.jit(device=True)(python)
     _rebuilt[kernel] = (python, compiled)
     return compiled

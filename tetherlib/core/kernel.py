@@ -4,30 +4,37 @@ numba compiles each ``@njit`` function as a library of its own -- typed, lowered
 optimised and emitted as machine code -- and a caller links the callee's IR in, to optimise and emit
 it again: once per level of calls, and the stepper is four levels deep.  A :class:`Kernel` is typed
 and lowered straight into the library of the dispatcher being compiled (as numba compiles its own
-builtins, ``context.compile_internal``, but without a library of its own), so LLVM optimises and
-emits a map's whole stepper once.  The operations are the same, and so are the bits; the machine
-code is alike (LLVM inlines these calls either way); a first map compiles in less time (issue 15;
-README, "First run").
+builtins, but without a library of its own), so LLVM optimises and emits a map's whole stepper once.
+The operations are the same, and so are the bits; the machine code is alike (LLVM inlines these calls
+either way); a first map compiles in less time.  What this needs of numba's internals is in
+:mod:`~tetherlib.core._numba`; where numba does not offer it, :func:`kernel` makes plain ``@njit``
+functions instead.
 
 A kernel has an explicit numba signature (kernels take and return floats, integers, booleans,
 tuples of them and, at the top, arrays); a call from compiled code converts its arguments to it as
 numba's builtins do, and one that cannot be converted is a typing error.  Called from Python, a
 kernel runs its own ``@njit`` dispatcher (compiled on first use, cached on disk), or the plain
 function under ``NUMBA_DISABLE_JIT=1``.  ``kernel.py_func`` is the Python function, for the engines
-that recompile it (:mod:`~tetherlib.core.batch`, :mod:`~tetherlib.core.cuda`).
+that recompile it (:mod:`~tetherlib.core.batch`, :mod:`~tetherlib.core.cuda`; :func:`python_function`).
+
+Every dispatcher cached on disk is made by :func:`cached_njit`, whose cache files are named for the
+sources of every kernel (:func:`source_hash`): numba's own check sees only the file of the function it
+compiles, not those of the kernels compiled into it.
 """
 
 import contextlib
 import functools
 import gc
+import hashlib
 import threading
 import weakref
+from pathlib import Path
 
 from numba import njit, types
-from numba.core import compiler, targetconfig
-from numba.core.dispatcher import Dispatcher
-from numba.core.imputils import lower_builtin
-from numba.core.typing.templates import ConcreteTemplate, infer_global
+from numba.extending import is_jitted
+
+from . import _numba
+from .rebuild import rebuild
 
 STATE = types.UniTuple(types.float64, 6)
 """A state or derivative: six floats."""
@@ -49,48 +56,22 @@ class Kernel:
         self._dispatcher = None
         self._lock = threading.Lock()
         self._compiled = weakref.WeakKeyDictionary()  # code library → the compiled function
-        template = type(f"Typing_{py_func.__qualname__}", (ConcreteTemplate,), {"key": self, "cases": [signature]})
-        infer_global(self, types.Function(template))
-        lower_builtin(self, *signature.args)(self._lower)
+        _numba.register(self, signature, self._lower)
 
     def _lower(self, context, builder, signature, args):
         """A call from a kernel being compiled: this function compiled into the same library (once), then called."""
-        library = context.active_code_library
+        library = _numba.active_library(context)
         function = self._compiled.get(library)
         if function is None:
-            function = self._compiled[library] = self._compile(context, library)
-        return context.call_internal(builder, function, signature, args)
-
-    def _compile(self, context, library):
-        """Type and lower the function into ``library`` (as numba's ``compile_subroutine``, without a library of
-        its own, which numba would optimise and emit on its own before linking it); its function descriptor.
-
-        The function's IR is linked into the library as it was lowered: LLVM optimises it once, with the whole
-        dispatcher, instead of also on its own first (the function passes numba runs on each module it adds, the
-        library's ``_optimize_functions``, set aside here for the duration; 4 % of a first map's instructions).
-        Optimisation passes change no floating-point operation (numba does not ask for fast math), so the bits
-        are the same (``tests/test_kernel.py``).
-        """
-        flags = compiler.Flags()
-        flags.no_compile = flags.no_cpython_wrapper = flags.no_cfunc_wrapper = True
-        stack = targetconfig.ConfigStack()  # the calling kernel's flags: reference counting of arrays
-        flags.nrt = bool(stack) and stack.top().is_set("nrt") and stack.top().nrt
-        nested = "_optimize_functions" in vars(library)  # a kernel compiled inside another's compilation
-        library._optimize_functions = _linked_as_lowered
-        try:
-            return compiler.compile_internal(context.typing_context, context, library, self.py_func,
-                                             self.signature.args, self.signature.return_type, flags,
-                                             locals={}).fndesc
-        finally:
-            if not nested:
-                del library._optimize_functions
+            function = self._compiled[library] = _numba.compile_into(context, library, self.py_func, self.signature)
+        return _numba.call(context, builder, function, signature, args)
 
     @property
     def dispatcher(self):
-        """The ``@njit`` dispatcher for calls from Python (compiled on first call)."""
+        """The ``@njit`` dispatcher for calls from Python (compiled on first call, cached on disk: :func:`cached_njit`)."""
         with self._lock:
             if self._dispatcher is None:
-                self._dispatcher = njit(cache=True)(self.py_func)
+                self._dispatcher = cached_njit(self.py_func)
             return self._dispatcher
 
     def __call__(self, *args):
@@ -108,9 +89,8 @@ class Kernel:
 def collector_paused():
     """Python's cyclic garbage collector off for the duration, then on again (if it was on).
 
-    While numba compiles a map's stepper, the collector would run some 300 times, walking the compiler's
-    hundreds of thousands of young objects to free 28 000 (0.16 s of a first map's 2.6 s); paused, the first
-    collection after the compilation frees 92 000 in 0.09 s, and peak memory is 2 MB higher (README, "First run").
+    While numba compiles a map's stepper it makes hundreds of thousands of short-lived objects, and the
+    collector would walk them hundreds of times; paused, one collection after the compilation frees them.
     """
     enabled = gc.isenabled()
     gc.disable()
@@ -124,14 +104,67 @@ def collector_paused():
 def uncompiled(dispatcher):
     """Whether the numba ``dispatcher`` has yet to compile (or load from numba's cache) anything; False for a plain
     function (``NUMBA_DISABLE_JIT=1``)."""
-    return isinstance(dispatcher, Dispatcher) and not dispatcher.overloads
+    return is_jitted(dispatcher) and not dispatcher.signatures
 
 
-def _linked_as_lowered(module):
-    """In place of a library's ``_optimize_functions`` while a kernel compiles: nothing (the module already has the
-    target's data layout, which is all numba's function passes set before optimising)."""
+SOURCES = Path(__file__).resolve().parent
+"""The folder of the kernel sources: every ``*.py`` file in it is digested by :func:`source_hash`."""
+
+
+@functools.lru_cache(maxsize=None)
+def digest_sources(folder):
+    """SHA-256 (hex) of the ``*.py`` files in ``folder``, names and contents, in name order (read once per process)."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(folder).glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def source_hash():
+    """SHA-256 (hex) of the kernel sources, ``tetherlib/core/*.py``."""
+    return digest_sources(str(SOURCES))
+
+
+def cached_njit(py_func, signature=None, **options):
+    """``njit(signature, cache=True, **options)`` of ``py_func``, its on-disk cache named for the kernel sources.
+
+    numba's cache checks only the source file of the function it compiles, but the kernels it calls are compiled
+    into it from other files.  So the cache files are named after the function's qualified name with
+    :func:`source_hash` appended: an edit to any kernel source is a new name, hence a compilation, never the
+    machine code of the old sources.  (The files of older sources stay until ``make clean-numba-cache``.)
+    """
+    named = rebuild(py_func, {}, share_globals=True)
+    named.__qualname__ = f"{py_func.__qualname__}_{source_hash()[:16]}"
+    if signature is None:
+        return njit(cache=True, **options)(named)
+    return njit(signature, cache=True, **options)(named)
 
 
 def kernel(signature):
-    """Decorator: the function as a :class:`Kernel` of numba signature ``signature``."""
-    return lambda function: Kernel(function, signature)
+    """Decorator: the function as a :class:`Kernel` of numba signature ``signature``.
+
+    Where numba's internals are not as :mod:`~tetherlib.core._numba` expects (``_numba.INLINE`` is False), the
+    function is compiled as an ordinary ``@njit`` function of that signature instead (at once; callers link it
+    in): same bits, slower first compile.  :func:`is_kernel` tells either kind.
+    """
+    return lambda function: make_kernel(function, signature)
+
+
+def make_kernel(py_func, signature):
+    """A :class:`Kernel` of ``py_func`` and ``signature``, or its plain ``@njit`` stand-in (see :func:`kernel`)."""
+    if _numba.INLINE:
+        return Kernel(py_func, signature)
+    dispatcher = cached_njit(py_func, signature)
+    dispatcher.signature = signature
+    dispatcher.source_function = py_func
+    return dispatcher
+
+
+def is_kernel(value):
+    """Whether ``value`` is a kernel made by :func:`kernel` (a :class:`Kernel` or its plain stand-in)."""
+    return isinstance(value, Kernel) or (is_jitted(value) and hasattr(value, "source_function"))
+
+
+def python_function(kernel):
+    """The Python function of a kernel made by :func:`kernel`, for engines that rebuild and recompile it."""
+    return kernel.py_func if isinstance(kernel, Kernel) else kernel.source_function

@@ -13,10 +13,19 @@ the names it loads as globals bound to other objects, typically other kernels.  
 import types
 
 
-def rebuild(function, replacements):
-    """``function`` re-created with the same code and closure but ``replacements`` patched into its globals."""
-    namespace = dict(function.__globals__)
-    namespace.update(replacements)
+def rebuild(function, replacements, share_globals=False):
+    """``function`` re-created with the same code and closure but ``replacements`` patched into its globals.
+
+    With ``share_globals`` (and no replacements) the copy reads the very globals of ``function``, as it would, not
+    a copy of them: a second name for the same function (:func:`~tetherlib.core.kernel.cached_njit`).
+    """
+    if share_globals:
+        if replacements:
+            raise ValueError("a copy that shares its globals takes no replacements")
+        namespace = function.__globals__
+    else:
+        namespace = dict(function.__globals__)
+        namespace.update(replacements)
     copy = types.FunctionType(function.__code__, namespace, function.__name__, function.__defaults__,
                               function.__closure__)
     copy.__qualname__ = function.__qualname__

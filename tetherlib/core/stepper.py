@@ -28,13 +28,13 @@ from .equations import (EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spheri
                         rhs_massive)
 from .kernel import DENSE, FLOATS, STATE, STATES, kernel
 
-# Compile time (issues 12, 15): numba's cost grows with the statements it types and lowers.  The stepper's
+# Compile time: numba's cost grows with the statements it types and lowers.  The stepper's
 # arithmetic on 6-tuples (stage sums, error estimate, dense output) is therefore chains of two helpers
 # shared by all of it, :func:`_times` (a·k) and :func:`_plus_times` (s + a·k), each compiled once, in the
 # tableau's order: the very operations, in the very order, of the sums written out component by component
 # (same bits; LLVM inlines the helpers, so the machine code is the same too), with half the statements.
 # Every function here is a kernel (:mod:`~tetherlib.core.kernel`): compiled into the one numba dispatcher
-# that calls it, so LLVM optimises and emits the whole stepper once (README, "First run").
+# that calls it, so LLVM optimises and emits the whole stepper once.
 
 STOPPED = 0
 """Outcome code: deployment stopped at L′ = 0 before L = 1."""
@@ -108,8 +108,8 @@ RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MAS
 """Model code → the right-hand side of that model alone, with ``_f``'s arguments."""
 
 
-# numba compiles the builtins min and max as dispatchers of their own, each optimised and emitted on its own
-# (1 % of a first map's instructions); these are kernels, with the builtins' semantics for two floats (NaN and
+# numba compiles the builtins min and max as dispatchers of their own, each optimised and emitted on its own;
+# these are kernels, with the builtins' semantics for two floats (NaN and
 # signed zeros included: tests/test_kernel.py).
 @kernel(float64(float64, float64))
 def _min(a, b):
