@@ -34,7 +34,7 @@ def test_unreadable_chunk_is_recomputed_with_a_warning(cache_dir, damage):
         victim.write_bytes(b"")
     else:
         arrays = dict(np.load(victim))
-        np.savez(victim, **{name: value[:1] for name, value in arrays.items()})
+        np.savez(victim, **{name: value[:1] if value.ndim else value for name, value in arrays.items()})
     with pytest.warns(cache.CacheWarning, match="recomputing") as caught:
         second = tetherlib.sweep(*SWEEP_ARGS, **SWEEP_OPTIONS)
     assert len(caught) == 1 and victim.name in str(caught[0].message)

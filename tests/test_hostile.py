@@ -358,34 +358,53 @@ def test_closed_stdout_and_full_disk_are_one_line():
     assert_one_line(out.returncode, out.stderr, "map", ["cannot write the output", "No space left"], expected_code=1)
 
 
+CTRL_C_IN_A_WRITE = """
+import os, signal, sys
+import numpy
+from tetherlib.cli import main
+
+original, writes = numpy.savez, []
+
+
+def savez(*arguments, **keywords):  # Ctrl-C lands inside the third chunk's write, after its first bytes
+    writes.append(1)
+    if len(writes) == 3:
+        os.kill(os.getpid(), signal.SIGINT)
+    return original(*arguments, **keywords)
+
+
+if __name__ == "__main__":
+    numpy.savez = savez
+    sys.exit(main(sys.argv[1:]))
+"""
+
+
 @pytest.mark.parametrize("scheduler", [None, pytest.param("local:2", marks=pytest.mark.slow)])
-def test_ctrl_c_during_a_sweep_is_one_line_exit_130_and_resumes(scheduler, tmp_path):
+def test_ctrl_c_during_a_sweep_is_one_line_exit_130_and_resumes(scheduler, tmp_path, monkeypatch):
+    """Ctrl-C landing inside a chunk's write (chosen, not raced): the file is written whole first, then the sweep
+    stops with one line and exit code 130; the next run resumes from the three chunks kept."""
     if scheduler:
         pytest.importorskip("distributed")
     cache_dir = tmp_path / "cache"
-    env = dict(os.environ, TETHERLIB_CACHE_DIR=str(cache_dir))
-    argv = ["sweep", "--lp0", "0.3:5:12:log", "--tension", "0.2:6:10:log", "--step-deg", "30", "--chunk-pairs", "1",
+    monkeypatch.setenv("TETHERLIB_CACHE_DIR", str(cache_dir))
+    env = dict(os.environ)
+    argv = ["sweep", "--lp0", "0.3:5:4:log", "--tension", "0.2:6:3:log", "--step-deg", "30", "--chunk-pairs", "1",
             "--quiet", "--json", "--out", str(tmp_path / "maps.npz")] + (["--scheduler", scheduler] if scheduler else [])
-    process = subprocess.Popen([sys.executable, "-m", "tetherlib", *argv], env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 240
-        while len(list(cache_dir.glob("*.npz"))) < 3 and process.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.005)
-        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole process group
-        _, stderr = process.communicate(timeout=120)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1 and "interrupted" in lines[0] and "resumes" in lines[0], stderr
-    cached = len(list(cache_dir.glob("*.npz")))
-    assert 3 <= cached < 120, "the sweep was not interrupted part-way"
-    again = run_process(argv[:argv.index("--out") + 2], env=env)  # resumed in this process
+    script = tmp_path / "ctrl_c.py"  # a file: local:N workers are spawned processes, which import their parent's main
+    script.write_text(CTRL_C_IN_A_WRITE)
+    interrupted = subprocess.run([sys.executable, str(script), *argv], env=env, capture_output=True, text=True,
+                                 timeout=300)
+    assert interrupted.returncode == 130, interrupted.stderr
+    lines = interrupted.stderr.strip().splitlines()
+    assert len(lines) == 1 and "interrupted" in lines[0] and "resumes" in lines[0], interrupted.stderr
+    kept = sorted(cache_dir.glob("*.npz"))
+    assert len(kept) == 3 and not list(cache_dir.glob("*.tmp"))
+    for path in kept:
+        assert cache.load(path.stem) is not None  # whole, and recording its own key
+    again = run_process(argv[:argv.index("--out") + 2], env=env)
     assert again.returncode == 0, again.stderr
     report = strict(again.stdout)
-    assert (report["chunks_computed"], report["chunks_reused"]) == (120 - cached, cached)
+    assert (report["chunks_computed"], report["chunks_reused"]) == (12 - 3, 3)
 
 
 def test_unreachable_scheduler_fails_within_its_timeout():
@@ -420,3 +439,142 @@ def test_local_cluster_from_standard_input_says_it_needs_a_script_file(tmp_path)
                                      "--scheduler-timeout", "1", "--no-cache"))
     assert_one_line(cli_out.returncode, cli_out.stderr, "sweep", ["--scheduler", "did not answer",
                                                                   "--scheduler-timeout=1"])
+
+
+# --------------------------------------------------------------------------------------------
+# A cache file proves whose it is (issue 31)
+# --------------------------------------------------------------------------------------------
+
+def _npy_header_only(shape, dtype="<f8"):
+    """The bytes of a ``.npy`` file whose header claims ``shape`` and which holds no data."""
+    import io
+
+    stream = io.BytesIO()
+    np.lib.format.write_array_header_1_0(stream, {"descr": dtype, "fortran_order": False, "shape": shape})
+    return stream.getvalue()
+
+
+def _tamper(victim, other, how):
+    import zipfile
+
+    arrays = dict(np.load(victim))
+    if how == "another chunk's file copied in":
+        shutil.copyfile(other, victim)
+    elif how == "another chunk's file linked in":
+        victim.unlink()
+        victim.symlink_to(other)
+    elif how == "written under no key":
+        arrays.pop(cache.KEY)
+        np.savez(victim, **arrays)
+    elif how == "claims a huge array":
+        with zipfile.ZipFile(victim, "a") as archive:
+            archive.writestr("extra.npy", _npy_header_only((3 * 2**27,)))  # 3 GiB claimed, none of it stored
+    elif how == "an extra array":
+        np.savez(victim, **arrays, extra=np.zeros(3))
+    else:
+        name, value = {"NaN where nothing failed": ("average_deployment", math.nan),
+                       "an infinite AD": ("average_deployment", math.inf),
+                       "AD above 100 %": ("full_deployment", 100.5),
+                       "2**62 failed trajectories": ("failed_count", 2**62),
+                       "negative mean steps": ("mean_steps", -1.0)}[how]
+        arrays[name] = np.full_like(arrays[name], value)
+        np.savez(victim, **arrays)
+
+
+TAMPERED = ["another chunk's file copied in", "another chunk's file linked in", "written under no key",
+            "claims a huge array", "an extra array", "NaN where nothing failed", "an infinite AD", "AD above 100 %",
+            "2**62 failed trajectories", "negative mean steps"]
+
+
+@pytest.mark.parametrize("how", TAMPERED)
+def test_a_cache_file_that_is_not_this_chunks_is_a_warning_and_a_recompute(cache_dir, how):
+    first = tetherlib.sweep([1.0, 2.0], [1.0, 3.0], step_deg=45, chunk_pairs=2, progress=False)
+    victim, other = sorted(cache_dir.glob("*.npz"))
+    _tamper(victim, other, how)
+    with pytest.warns(cache.CacheWarning, match="recomputing") as caught:
+        second = tetherlib.sweep([1.0, 2.0], [1.0, 3.0], step_deg=45, chunk_pairs=2, progress=False)
+    assert len(caught) == 1 and victim.name in str(caught[0].message)
+    assert (second.chunks_computed, second.chunks_reused) == (1, 1)
+    for name in ("average_deployment", "full_deployment", "failed_count", "mean_steps"):
+        np.testing.assert_array_equal(getattr(second, name), getattr(first, name))
+
+
+def test_a_cache_file_is_checked_against_the_memory_budget_before_it_is_read(cache_dir):
+    import zipfile
+
+    key = "0" * 32
+    cache.store(key, values=np.arange(3.0))
+    path = cache.path_of(key)
+    with zipfile.ZipFile(path, "a") as archive:
+        archive.writestr("huge.npy", _npy_header_only((2**37,)))  # 1 TiB claimed
+    with pytest.warns(cache.CacheWarning, match="over the memory budget"):
+        assert cache.load(key) is None
+    assert not path.exists()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder"])
+def test_something_not_a_file_in_a_cache_files_place_is_skipped_not_read(tmp_path, kind):
+    """A FIFO in a cache file's place would block a reader for ever: it is left alone, with a warning."""
+    cache_dir = tmp_path / "cache"
+    env = dict(os.environ, TETHERLIB_CACHE_DIR=str(cache_dir))
+    argv = sweep_args(tmp_path / "out.npz", "--json")
+    assert run_process(argv, env=env).returncode == 0
+    (victim,) = cache_dir.glob("*.npz")
+    victim.unlink()
+    os.mkfifo(victim) if kind == "fifo" else victim.mkdir()
+    done = subprocess.run([sys.executable, "-m", "tetherlib", *argv], capture_output=True, text=True, timeout=120,
+                          env=env)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and victim.name in done.stderr
+    assert strict(done.stdout)["chunks_computed"] == 1
+
+
+@pytest.mark.parametrize("setting", ["HOME empty", "TETHERLIB_CACHE_DIR with ~"])
+def test_the_cache_folder_from_the_environment(tmp_path, setting):
+    env = {k: v for k, v in os.environ.items() if k not in ("TETHERLIB_CACHE_DIR", "XDG_CACHE_HOME")}
+    if setting == "HOME empty":
+        env["HOME"] = ""
+    else:
+        env.update(HOME=str(tmp_path / "home"), TETHERLIB_CACHE_DIR="~/sweeps")
+    before = os.path.exists("/.cache/tetherlib")
+    done = subprocess.run([sys.executable, "-m", "tetherlib", *sweep_args(tmp_path / "out.npz", "--json")], env=env,
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert not (tmp_path / "~").exists() and os.path.exists("/.cache/tetherlib") == before
+    if setting == "HOME empty":
+        assert_one_line(0, done.stderr, None, ["tetherlib sweep: warning:", "HOME = ''", "TETHERLIB_CACHE_DIR"],
+                        expected_code=0)
+    else:
+        assert done.stderr == "" and len(list((tmp_path / "home" / "sweeps").glob("*.npz"))) == 1
+
+
+NUMBA_DISK_FULL = """
+import errno, sys
+from numba.core import caching
+
+
+def full(self, *arguments):
+    raise OSError(errno.ENOSPC, "No space left on device", self._index_path)
+
+
+caching.IndexDataCacheFile.save = full
+from tetherlib.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_numba_cache_that_cannot_be_written_is_a_warning_and_the_run_goes_on(tmp_path):
+    """numba's cache on a full disk: the kernels compile (an empty cache: a copy of the package), the file cannot be
+    written, and the map is computed all the same, with one warning."""
+    package = tmp_path / "copy"
+    shutil.copytree(os.path.dirname(tetherlib.__file__), package / "tetherlib",
+                    ignore=shutil.ignore_patterns("__pycache__", "studies"))
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
+    env["PYTHONPATH"] = str(package)
+    done = subprocess.run([sys.executable, "-c", NUMBA_DISK_FULL, *MAP, "--json"], env=env, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    lines = [line for line in done.stderr.splitlines() if "compiling kernels" not in line]
+    assert len(lines) == 1 and "numba's cache cannot be written" in lines[0] and "No space left" in lines[0], done.stderr
+    want = tetherlib.deployment_map(1.0, 1.0, step_deg=45)
+    assert strict(done.stdout)["average_deployment"] == pytest.approx(want.average_deployment, abs=0)

@@ -39,10 +39,10 @@ def test_sweep_cache_round_trip(tmp_path, monkeypatch):
     assert len(files) == 1
     # A tampered cache file is what the second call returns: proof that it reads the cache.
     data = dict(np.load(files[0]))
-    data["average_deployment"] = data["average_deployment"] + 1.0
+    data["average_deployment"] = data["average_deployment"] - 1.0  # still in [0, 100]: a value it could hold
     np.savez(files[0], **data)
     second = tetherlib.sweep(*args, progress=False)
-    np.testing.assert_allclose(second.average_deployment, first.average_deployment + 1.0)
+    np.testing.assert_allclose(second.average_deployment, first.average_deployment - 1.0)
     # Other inputs, or another library version, are another key.
     tetherlib.sweep([1.0, 2.0], [1.0], 30, rtol=1e-7, progress=False)
     assert len(list(tmp_path.glob("*.npz"))) == 2

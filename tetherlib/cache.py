@@ -19,10 +19,16 @@ caller runs without the cache; a read-only folder is still read.
 """
 
 import hashlib
+import contextlib
 import json
+import math
 import os
+import signal
+import stat
 import tempfile
+import threading
 import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -41,13 +47,30 @@ class CacheUnusable(OSError):
     """The cache folder cannot be used (why, in one line)."""
 
 
+def _home():
+    """The user's home folder; :class:`CacheUnusable` where ``HOME`` is set to something that is not one."""
+    home = os.environ.get("HOME")
+    if home is not None and not os.path.isabs(home):
+        raise CacheUnusable(f"HOME = {home!r} is not an absolute path (set TETHERLIB_CACHE_DIR)")
+    return Path.home()
+
+
 def _configured_dir():
+    """``$TETHERLIB_CACHE_DIR`` (``~`` expanded), else ``$XDG_CACHE_HOME/tetherlib``, else ``~/.cache/tetherlib``."""
     text = os.environ.get("TETHERLIB_CACHE_DIR")
-    if text is None:
-        return Path.home() / ".cache" / "tetherlib"
-    if not text.strip():
-        raise CacheUnusable("TETHERLIB_CACHE_DIR is set but empty")
-    return Path(text)
+    if text is not None:
+        if not text.strip():
+            raise CacheUnusable("TETHERLIB_CACHE_DIR is set but empty")
+        if text == "~" or text.startswith("~/"):
+            return _home() / text[2:]
+        try:
+            return Path(text).expanduser()  # ~user/...
+        except RuntimeError:
+            raise CacheUnusable(f"TETHERLIB_CACHE_DIR = {text!r} names a home folder that does not exist") from None
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    if os.path.isabs(xdg):
+        return Path(xdg) / "tetherlib"
+    return _home() / ".cache" / "tetherlib"
 
 
 def cache_dir():
@@ -139,22 +162,58 @@ def _umask():
     return mask
 
 
+INTERRUPTS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+"""The signals :func:`interrupts_deferred` holds back while a file is written."""
+
+
+@contextlib.contextmanager
+def interrupts_deferred():
+    """Ctrl-C and termination signals held back for the duration, then acted on as they would have been.
+
+    So that a file being written is whole or absent, never half-written with an exception raised inside the
+    writer's clean-up.  Only the main thread receives Python's signal handlers; elsewhere this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = {}
+    for number in INTERRUPTS:
+        try:
+            previous[number] = signal.signal(number, lambda number, frame: received.append(number))
+        except (ValueError, OSError):  # not settable here
+            pass
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        for number in dict.fromkeys(received):
+            handler = previous.get(number)
+            if callable(handler):
+                handler(number, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(number)
+
+
 def save_npz_atomic(path, **arrays):
     """Write ``arrays`` to ``path`` (.npz) atomically: temp file in the same folder, then rename.
 
-    The file ends with the permissions a newly created file gets (0666 less the umask).
+    The file ends with the permissions a newly created file gets (0666 less the umask).  Ctrl-C and
+    termination signals arriving meanwhile take effect once the file is in place (:func:`interrupts_deferred`).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.tmp")
-    try:
-        os.fchmod(handle, 0o666 & ~_umask())
-        with os.fdopen(handle, "wb") as stream:
-            np.savez(stream, **arrays)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with interrupts_deferred():
+        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.tmp")
+        try:
+            os.fchmod(handle, 0o666 & ~_umask())
+            with os.fdopen(handle, "wb") as stream:
+                np.savez(stream, **arrays)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
 
 
 def path_of(key):
@@ -172,12 +231,93 @@ def discard(key, reason):
     warnings.warn(f"discarded unreadable cache file {path} ({reason}); recomputing it", CacheWarning, stacklevel=3)
 
 
-def load(key, shapes=None, dtypes=None):
+KEY = "__key__"
+"""The array in every cache file that holds the key it was written under."""
+
+
+class _Refused(Exception):
+    """A cache file that is not to be read (why, in one line)."""
+
+
+def _open_regular(path):
+    """``path`` opened for reading, or None if absent; :class:`_Refused` if it is not a regular file (a FIFO, a
+    device: opening or reading those could block or never end)."""
+    try:
+        handle = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        return None
+    except IsADirectoryError:
+        raise _Refused("a folder, not a file") from None
+    stream = os.fdopen(handle, "rb")
+    mode = os.fstat(handle).st_mode
+    if not stat.S_ISREG(mode):
+        stream.close()
+        raise _Refused("not a regular file")
+    return stream
+
+
+def _header(archive, info):
+    """(shape, dtype) of the ``.npy`` member ``info``, read from its header alone."""
+    with archive.open(info) as member:
+        version = np.lib.format.read_magic(member)
+        read = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+        if read is None:
+            raise ValueError(f".npy format version {version}")
+        shape, _, dtype = read(member)
+    return shape, dtype
+
+
+def _checked_members(key, archive, shapes, dtypes, optional):
+    """The ``.npy`` members of ``archive`` by array name, each checked from its header before any data is read:
+    only the arrays expected (where ``shapes`` is given), of the shapes and dtypes expected, all of them within the
+    memory budget; :class:`_Refused` otherwise."""
+    from ._validation import memory_budget
+
+    members = {}
+    for info in archive.infolist():
+        if not info.filename.endswith(".npy"):
+            raise _Refused(f"unexpected member {info.filename!r}")
+        members[info.filename[:-4]] = info
+    if KEY not in members:
+        raise _Refused("it records no key")
+    expected = None if shapes is None else {KEY: (), **shapes, **(optional or {})}
+    total = 0
+    for name, info in members.items():
+        if expected is not None and name not in expected:
+            raise _Refused(f"unexpected array {name!r}")
+        try:
+            shape, dtype = _header(archive, info)
+        except Exception as error:  # noqa: BLE001 — a damaged header of any kind
+            raise _Refused(f"array {name!r}: unreadable header ({type(error).__name__})") from None
+        want = (expected or {}).get(name)
+        if want is not None and shape != tuple(want):
+            raise _Refused(f"array {name!r}: expected shape {tuple(want)}, found {shape}")
+        if name in (dtypes or {}) and dtype != np.dtype(dtypes[name]):
+            raise _Refused(f"array {name!r}: expected dtype {np.dtype(dtypes[name])}, found {dtype}")
+        if dtype.hasobject:
+            raise _Refused(f"array {name!r}: Python objects")
+        total += math.prod(shape) * dtype.itemsize
+    if total > memory_budget():
+        raise _Refused(f"its arrays would take {total} bytes, over the memory budget")
+    for name, shape in (shapes or {}).items():
+        if name not in members:
+            raise _Refused(f"array {name!r}: expected shape {tuple(shape) if shape else 'any'}, found missing")
+    for name, dtype in (dtypes or {}).items():
+        if name not in members and name not in (optional or {}):
+            raise _Refused(f"array {name!r}: expected dtype {np.dtype(dtype)}, found missing")
+    return members
+
+
+def load(key, shapes=None, dtypes=None, optional=None, check=None):
     """The cached arrays for ``key`` as a dict, or None when there are none.
 
-    ``shapes`` maps array names to the shapes they must have (None: any shape), ``dtypes``
-    to the dtypes they must have.  A file that cannot be read, lacks one of these arrays or
-    has another shape or dtype is :func:`discarded <discard>` and None is returned.
+    ``shapes`` maps the names of the arrays the file must hold to their shapes (None: any shape), ``optional``
+    the names it may hold besides; ``dtypes`` maps names to the dtypes they must have.  Everything is checked
+    from the file's headers before an array is read: a file with another array, shape or dtype, arrays over the
+    memory budget, or no record of ``key`` (a file of another key copied or linked into this one's name) is
+    :func:`discarded <discard>` and None is returned.  So is one that cannot be read, and one whose arrays
+    ``check(arrays)`` finds wrong (it returns why, in a few words, or None).  Something that is not a regular
+    file (a FIFO, a device) is left where it is, with a warning, and not read.
     """
     try:
         path = path_of(key)
@@ -185,24 +325,33 @@ def load(key, shapes=None, dtypes=None):
         _warn_unusable(str(error), once=True)
         return None
     try:
-        with open(path, "rb") as stream, np.load(stream) as data:
-            arrays = {name: data[name] for name in data.files}
-    except FileNotFoundError:
+        stream = _open_regular(path)
+        if stream is None:
+            return None
+        with stream, zipfile.ZipFile(stream) as archive:
+            members = _checked_members(key, archive, shapes, dtypes, optional)
+            arrays = {}
+            for name, info in members.items():
+                with archive.open(info) as member:
+                    arrays[name] = np.lib.format.read_array(member, allow_pickle=False)
+    except _Refused as why:
+        if "regular file" in str(why) or "a folder" in str(why):
+            warnings.warn(f"skipped the cache file {path} ({why}); recomputing it", CacheWarning, stacklevel=2)
+            return None
+        discard(key, str(why))
         return None
     except Exception as error:  # noqa: BLE001 — any unreadable file (BadZipFile, EOFError, ValueError, ...) is a miss
         first_sentence = str(error).split(". ")[0].strip()
         discard(key, f"{type(error).__name__}: {first_sentence}" if first_sentence else type(error).__name__)
         return None
-    for name, shape in (shapes or {}).items():
-        if name not in arrays or (shape is not None and arrays[name].shape != tuple(shape)):
-            found = arrays[name].shape if name in arrays else "missing"
-            discard(key, f"array {name!r}: expected shape {tuple(shape) if shape else 'any'}, found {found}")
-            return None
-    for name, dtype in (dtypes or {}).items():
-        if name not in arrays or arrays[name].dtype != np.dtype(dtype):
-            found = arrays[name].dtype if name in arrays else "missing"
-            discard(key, f"array {name!r}: expected dtype {np.dtype(dtype)}, found {found}")
-            return None
+    recorded = arrays.pop(KEY)
+    if recorded.dtype.kind != "U" or str(recorded) != key:
+        discard(key, "it was written under another key")
+        return None
+    why = check(arrays) if check is not None else None
+    if why:
+        discard(key, why)
+        return None
     return arrays
 
 
@@ -213,7 +362,7 @@ def store(key, strict=False, **arrays):
     cached; ``strict=True`` raises the ``OSError`` instead (for callers that say it their own way).
     """
     try:
-        save_npz_atomic(path_of(key), **arrays)
+        save_npz_atomic(path_of(key), **{KEY: np.array(key)}, **arrays)
     except OSError as error:
         if strict:
             raise

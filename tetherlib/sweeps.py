@@ -315,13 +315,30 @@ CHUNK_DTYPES = {"average_deployment": np.float64, "full_deployment": np.float64,
 
 
 def _load_chunk(key, count, keep_maps, map_shape):
-    """A chunk's cached arrays, or None (absent, unreadable, or without the maps that are wanted)."""
-    stored = disk_cache.load(key, {name: (count,) for name in CHUNK_ARRAYS}, CHUNK_DTYPES)
-    if stored is not None and keep_maps:
-        maps = stored.get("final_length", np.empty(0))
-        if maps.shape != (count,) + map_shape or maps.dtype != np.float64:
-            return None  # computed without the maps (or not usable): recomputed and overwritten
+    """A chunk's cached arrays, or None (absent, unreadable, out of range, or without the maps that are wanted)."""
+    maps = {"final_length": (count,) + map_shape}
+    stored = disk_cache.load(key, {name: (count,) for name in CHUNK_ARRAYS}, dict(CHUNK_DTYPES, final_length=np.float64),
+                             optional=maps, check=lambda arrays: _chunk_out_of_range(arrays, math.prod(map_shape)))
+    if stored is not None and keep_maps and "final_length" not in stored:
+        return None  # computed without the maps: recomputed and overwritten
     return stored
+
+
+def _chunk_out_of_range(arrays, trajectories):
+    """Why a chunk's arrays cannot be what :func:`compute_chunk` wrote for a grid of ``trajectories`` IPs, or None."""
+    failed = arrays["failed_count"]
+    if not np.all((failed >= 0) & (failed <= trajectories)):
+        return f"failed_count outside [0, {trajectories}]"
+    for name in ("average_deployment", "full_deployment"):
+        value = arrays[name]
+        if not np.array_equal(np.isnan(value), failed > 0) or not np.all(np.isnan(value) | ((value >= 0) & (value <= 100))):
+            return f"{name} outside [0, 100] (NaN only where a trajectory failed)"
+    if not np.all(np.isfinite(arrays["mean_steps"]) & (arrays["mean_steps"] >= 0)):
+        return "mean_steps negative or not finite"
+    final = arrays.get("final_length")
+    if final is not None and not np.all(np.isnan(final) | ((final >= 0) & (final <= 1))):
+        return "final_length outside [0, 1]"
+    return None
 
 
 def _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progress, scheduler_timeout=3.0):

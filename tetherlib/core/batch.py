@@ -27,7 +27,8 @@ from numba.types import Array, float64, int8, int64, none
 
 from . import stepper
 from .equations import EXACT, LINEAR, MASSIVE, SPHERICAL
-from .kernel import FLOATS, STATES, cached_njit, collector_paused, is_kernel, kernel, make_kernel, python_function, uncompiled
+from .kernel import (FLOATS, STATES, cached_njit, first_call, is_kernel, kernel, make_kernel, python_function,
+                     uncompiled)
 from .rebuild import global_names, rebuild
 from .stepper import deploy
 
@@ -171,8 +172,7 @@ def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initi
         # Compiled (or loaded from numba's cache) here, by a call that integrates nothing, before any helper
         # starts: else whichever thread calls first compiles, and a compilation on a helper thread takes
         # markedly more page faults, hence system time.
-        with collector_paused():
-            deploy_range(count, 1, *arguments)
+        first_call(deploy_range, count, 1, *arguments)
     _run(deploy_range, arguments, count)
 
 

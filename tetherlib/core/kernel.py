@@ -27,6 +27,7 @@ import functools
 import gc
 import hashlib
 import threading
+import warnings
 import weakref
 from pathlib import Path
 
@@ -77,8 +78,7 @@ class Kernel:
     def __call__(self, *args):
         dispatcher = self._dispatcher or self.dispatcher
         if uncompiled(dispatcher):
-            with collector_paused():
-                return dispatcher(*args)
+            return first_call(dispatcher, *args)
         return dispatcher(*args)
 
     def __repr__(self):
@@ -99,6 +99,30 @@ def collector_paused():
     finally:
         if enabled:
             gc.enable()
+
+
+class NumbaCacheWarning(RuntimeWarning):
+    """numba's on-disk cache cannot be used: kernels are compiled for this process only."""
+
+
+def first_call(dispatcher, *args):
+    """``dispatcher(*args)`` for a dispatcher that has yet to compile: the collector paused meanwhile, and a numba
+    cache that cannot be written (a full disk, a read-only folder) one :class:`NumbaCacheWarning`, not an error.
+
+    numba adds the compiled code to the dispatcher before it writes the cache file, so the call is then simply
+    made again, with the code in memory.
+    """
+    with collector_paused():
+        try:
+            return dispatcher(*args)
+        except OSError as error:
+            if not (is_jitted(dispatcher) and dispatcher.signatures):  # not numba's cache: the call itself failed
+                raise
+            reason = error.strerror or str(error) or type(error).__name__
+            target = f" ({error.filename})" if error.filename else ""
+    warnings.warn(f"numba's cache cannot be written{target}: {reason}; kernels are compiled for this run only",
+                  NumbaCacheWarning, stacklevel=3)
+    return dispatcher(*args)
 
 
 def uncompiled(dispatcher):
@@ -135,9 +159,16 @@ def cached_njit(py_func, signature=None, **options):
     """
     named = rebuild(py_func, {}, share_globals=True)
     named.__qualname__ = f"{py_func.__qualname__}_{source_hash()[:16]}"
-    if signature is None:
-        return njit(cache=True, **options)(named)
-    return njit(signature, cache=True, **options)(named)
+    try:
+        if signature is None:
+            return njit(cache=True, **options)(named)
+        return njit(signature, cache=True, **options)(named)
+    except RuntimeError as error:  # "cannot cache function ...: no locator available": no folder can be written
+        if "cannot cache" not in str(error):
+            raise
+        warnings.warn(f"numba's cache cannot be used ({' '.join(str(error).split())}); kernels are compiled for this "
+                      "run only", NumbaCacheWarning, stacklevel=2)
+    return njit(signature, **options)(py_func) if signature is not None else njit(**options)(py_func)
 
 
 def kernel(signature):
