@@ -13,6 +13,8 @@ checkout (e.g. ``git worktree add /tmp/before <commit>``) to compare.
 start: its import and a one-line function), under valgrind's callgrind (about 5 minutes each; valgrind
 is a Debian package, not installed by ``make``).  Unlike CPU seconds, the count does not move when
 other jobs share the machine, so it compares two versions on a busy or virtual machine.
+
+The figures are added to ``benchmarks/RESULTS.md`` (``--no-record``: not).
 """
 
 import argparse
@@ -122,13 +124,17 @@ def count_instructions(env, cwd):
     if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
         sys.exit("--instructions needs valgrind (Debian: apt install valgrind)")
     print("instructions (callgrind), 10⁹:", flush=True)
+    figures = {}
     for label, code in (("numba's own start (import, one tiny function)", BASELINE),
                         ("cold start: import tetherlib + first default map", COLD)):
         with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
             total, by_object = instructions(code, dict(env, NUMBA_CACHE_DIR=cache), cwd)
         python = sum(n for name, n in by_object.items() if name.startswith("libpython"))
         llvm = by_object.get("libllvmlite.so", 0)
-        print(f"  {label}: {total / 1e9:.2f} (Python {python / 1e9:.2f}, LLVM {llvm / 1e9:.2f})", flush=True)
+        counted = f"{total / 1e9:.2f} (Python {python / 1e9:.2f}, LLVM {llvm / 1e9:.2f})"
+        print(f"  {label}: {counted}", flush=True)
+        figures[f"{label}, 10⁹ instructions"] = counted
+    return figures
 
 
 def bytecode():
@@ -154,6 +160,7 @@ def main():
     parser.add_argument("--source", help="a checkout whose tetherlib to import instead of this one")
     parser.add_argument("--instructions", action="store_true",
                         help="count the instructions of one cold start under valgrind instead (about 10 min)")
+    parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args()
     env = dict(os.environ)
     cwd = None
@@ -161,10 +168,14 @@ def main():
         cwd = env["PYTHONPATH"] = os.path.abspath(args.source)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; tetherlib from "
           f"{args.source or 'this checkout'}; {bytecode()}")
+    note = f"tetherlib from {args.source or 'this checkout'}; {bytecode()}"
     if args.instructions:
-        count_instructions(env, cwd)
+        figures = count_instructions(env, cwd)
+        if not args.no_record:
+            save(figures, note, args.source)
         return
-    for _ in range(args.repeats):
+    figures = {}
+    for repeat in range(args.repeats):
         with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
             env["NUMBA_CACHE_DIR"] = cache
             rows = []
@@ -173,10 +184,26 @@ def main():
                 rows.append(f"{label}: import {imported:.2f} s + first map {mapped:.2f} s wall, "
                             f"{cpu:.2f} s CPU ({import_cpu:.2f} s of it importing)")
         print("  " + " | ".join(rows), flush=True)
+        figures[f"run {repeat + 1}"] = " | ".join(rows)
     with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
         env["NUMBA_CACHE_DIR"] = cache
         print("where a cold start's CPU time goes:")
-        print(run(WHERE, env, cwd), end="")
+        where = run(WHERE, env, cwd)
+        print(where, end="")
+    figures["where the CPU time goes"] = "; ".join(line.strip() for line in where.splitlines())
+    if not args.no_record:
+        save(figures, note, args.source)
+
+
+def save(figures, note, source):
+    """The figures into benchmarks/RESULTS.md; measured on another checkout (``--source``), its commit."""
+    from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
+
+    label = None
+    if source:
+        head = subprocess.run(["git", "-C", source, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+        label = f"{head.stdout.strip() or 'unknown commit'} (--source {source})"
+    record("bench_cold_start", figures, note, commit_label=label)
 
 
 if __name__ == "__main__":

@@ -9,9 +9,11 @@ benchmark settings) for (L̃′₀, T̃₀) = (1.8332, 2.1891) (Table 1, row 3),
   trajectories, one core), on the same two formulations.
 
 Then the paper's full 101 × 101 log sweep (T̃₀ ∈ [0.1, 220], L̃′₀ ∈ [0.2, 22])
-at the same tolerances and at the library defaults, cache off.
+at the same tolerances and at the library defaults, cache off.  The figures are added to
+``benchmarks/RESULTS.md`` (``--no-record``: not).
 """
 
+import argparse
 import math
 import os
 import platform
@@ -85,7 +87,11 @@ def time_tetherlib(formulation, repeats=30):
     return statistics.median(times), min(times), result
 
 
-def main():
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
+    args = parser.parse_args(argv)
+    figures = {}
     print(f"tetherlib {tetherlib.__version__}, numba {numba.__version__} ({numba.config.THREADING_LAYER} "
           f"threading, {numba.get_num_threads()} threads), Python {platform.python_version()}, "
           f"{os.cpu_count()} CPUs")
@@ -100,6 +106,10 @@ def main():
               f"{result.steps.mean():.1f} steps per trajectory; {result.count / median:,.0f} IPs/s) | "
               f"SciPy {scipy_seconds:6.2f} s ({result.count / scipy_seconds:,.0f} IPs/s) | "
               f"ratio {scipy_seconds / median:,.0f}x | max |dL| {difference:.1e}")
+        figures[f"one map, {formulation}, median wall"] = (f"{1e3 * median:.2f} ms ({1e3 * best:.2f} best; "
+                                                           f"{result.steps.mean():.1f} steps per trajectory)")
+        figures[f"SciPy solve_ivp RK45, same map, {formulation}"] = (f"{scipy_seconds:.2f} s "
+                                                                     f"({scipy_seconds / median:,.0f}x)")
     lp0 = tetherlib.log_values(0.2, 22.0, 101)
     tension = tetherlib.log_values(0.1, 220.0, 101)
     for label, rtol, atol in (("benchmark tolerances", RTOL, ATOL),
@@ -110,6 +120,12 @@ def main():
         print(f"101 x 101 sweep, {label} (rtol {rtol:g}, atol {atol:g}): {seconds:.1f} s, "
               f"{result.failed_count.sum()} failed trajectories, "
               f"{result.average_deployment.size * 1369 / seconds:,.0f} IPs/s")
+        figures[f"101 x 101 sweep, rtol {rtol:g}"] = f"{seconds:.1f} s"
+    if not args.no_record:
+        from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
+
+        record("bench_deployment", figures, f"tetherlib {tetherlib.__version__}, numba {numba.__version__}, "
+               f"{numba.get_num_threads()} numba threads; (L'0, T0) = ({LP0}, {TENSION}), rtol {RTOL:g}, atol {ATOL:g}")
     return 0
 
 

@@ -10,7 +10,7 @@ atol 1e-10) and at the speed table's rtol 1e-6 / atol 1e-9, and one 181 × 181 m
 After warm-up runs, it prints the
 median and the fastest of ``--repeats`` maps, the mean accepted steps per trajectory, and the median
 time of counting the worst and best IP's ties (``mapExtremes``, part of each map).
-Asserts nothing.
+Asserts nothing.  The figures are added to ``benchmarks/RESULTS.md`` (``--no-record``: not).
 """
 
 import argparse
@@ -62,7 +62,9 @@ TIMING = """async ([source, method, settings, pairs, repeats, stepDeg]) => {
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=30, help="timed maps per pair (default 30)")
+    parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args(argv)
+    figures, browser_name = {}, "Chromium"
     from playwright.sync_api import sync_playwright
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; load average "
@@ -78,14 +80,20 @@ def main(argv=None):
                         "drag": 0.0}
             result = page.evaluate(TIMING, [ESM.read_text(), method_constants(), settings, pairs, repeats, step_deg])
             n = 2 * round(90 / step_deg) + 1
-            print(f"\none {n} x {n} map (IP step {step_deg:g} deg) in "
-                  f"{result['userAgent'].split(')')[-1].strip().split(' ')[0] or 'Chromium'}, "
+            browser_name = result["userAgent"].split(")")[-1].strip().split(" ")[0] or "Chromium"
+            print(f"\none {n} x {n} map (IP step {step_deg:g} deg) in {browser_name}, "
                   f"rtol {rtol:g} / atol {atol:g} (median / fastest of {repeats}):")
             for row in result["rows"]:
                 print(f"  (L'0, T0) = ({row['lp0']:g}, {row['tension']:g}): {row['median']:6.1f} ms / "
                       f"{row['fastest']:5.1f} ms   ({row['trajectories']} trajectories, "
                       f"{row['steps']:.1f} steps each, AD {row['ad']:.2f} %; ties counted in {row['ties']:.2f} ms)")
+                figures[f"{n} x {n} map, rtol {rtol:g}, ({row['lp0']:g}, {row['tension']:g}), median / fastest"] = (
+                    f"{row['median']:.1f} / {row['fastest']:.1f} ms")
         browser.close()
+    if not args.no_record:
+        from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
+
+        record("bench_explorer", figures, f"{browser_name}, one thread, performance.now; {args.repeats} maps per pair")
     return 0
 
 

@@ -17,7 +17,8 @@ download caches may stay (what a machine that has installed Python packages befo
 figure is printed as soon as it is measured, then all of them beside the targets of issue 15;
 the output of each command goes to a log file in the clone (its last lines are shown if it fails,
 and the clones are then kept); ``make test``'s 15 slowest tests are shown.  Exit status 1 if a
-command fails.
+command fails.  The figures are added to ``benchmarks/RESULTS.md`` (``--no-record``: not), under the
+commit the clones were made from.
 """
 
 import argparse
@@ -71,9 +72,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--skip-ci", action="store_true", help="do not time .ci/run in a second clone")
     parser.add_argument("--keep", action="store_true", help="keep the clones")
+    parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"fresh clones of {ROOT} (HEAD {subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=ROOT, capture_output=True, text=True).stdout.strip()}), "
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                          text=True).stdout.strip()
+    print(f"fresh clones of {ROOT} (HEAD {head}), "
           f"{os.cpu_count()} cores, load {load:.1f} at the start", flush=True)
     parent = tempfile.mkdtemp(prefix="tetherlib-fresh-")
     figures = {}
@@ -105,6 +109,12 @@ def main(argv=None):
         print(f"| {label} | {seconds / 60:.1f} min ({seconds:.0f} s) | {target} |")
     end_load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"\nload average {load:.1f} at the start, {end_load:.1f} at the end (other jobs on the machine slow every figure)")
+    if not args.no_record:
+        from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
+
+        times = {label: f"{seconds / 60:.1f} min ({seconds:.0f} s)" for label, seconds in figures.items()}
+        record("bench_fresh_clone", times, f"clean clones, empty sweep and numba caches, download caches kept; "
+               f"load {load:.1f} at the start, {end_load:.1f} at the end", commit_label=head or None)
     return 0
 
 

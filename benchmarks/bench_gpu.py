@@ -1,7 +1,7 @@
 """Speed of the GPU engine on the paper's 101 × 101 sweep, and its agreement with the CPU engine.
 
 Prints figures, asserts nothing.  Run ``.venv/bin/python benchmarks/bench_gpu.py`` on a machine
-with an NVIDIA GPU (README, "GPU engine"); without one it says so and exits 0.
+with an NVIDIA GPU (docs/gpu.md); without one it says so and exits 0.
 
 For the 101 × 101 log sweep (T̃₀ ∈ [0.1, 220], L̃′₀ ∈ [0.2, 22], 5° IP grid: 684 of the 1369
 IPs integrated per pair, the rest filled by symmetry) it reports
@@ -16,7 +16,8 @@ IPs integrated per pair, the rest filled by symmetry) it reports
 Options: ``--size N`` for an N × N sweep (default 101), ``--step-deg`` (default 5),
 ``--rtol``/``--atol`` (default: the library's), ``--repeats`` for the kernel timing;
 ``NUMBA_ENABLE_CUDASIM=1 ... --check-on-simulator --size 2 --step-deg 45`` runs this script's
-code on numba's simulator (a check of the script, not a measurement).
+code on numba's simulator (a check of the script, not a measurement).  Figures measured on a GPU are
+added to ``benchmarks/RESULTS.md`` (``--no-record``: not); the simulator's never are.
 """
 
 import argparse
@@ -83,6 +84,7 @@ def main(argv=None):
     parser.add_argument("--check-on-simulator", action="store_true",
                         help="run even under NUMBA_ENABLE_CUDASIM=1 (to test this script; use e.g. "
                              "--size 2 --step-deg 45; timings meaningless)")
+    parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args(argv)
     print(f"tetherlib {tetherlib.__version__}, numba {numba.__version__}, Python {platform.python_version()}, "
           f"{os.cpu_count()} CPUs ({numba.get_num_threads()} numba threads)")
@@ -96,12 +98,13 @@ def main(argv=None):
         engine.THREADS_PER_BLOCK = args.threads_per_block
     device = cuda.get_current_device()
     name = getattr(device, "name", "numba's CUDA simulator")
-    print(f"GPU: {name.decode() if isinstance(name, bytes) else name}, "
-          f"compute capability {device.compute_capability}, {engine.THREADS_PER_BLOCK} threads per block")
+    gpu_name = f"{name.decode() if isinstance(name, bytes) else name}, compute capability {device.compute_capability}"
+    print(f"GPU: {gpu_name}, {engine.THREADS_PER_BLOCK} threads per block")
 
     start = time.perf_counter()
     tetherlib.deployment_map(1.8332, 2.1891, step_deg=45, engine="cuda")
-    print(f"compiling the CUDA kernel (once per process): {time.perf_counter() - start:.1f} s")
+    compile_seconds = time.perf_counter() - start
+    print(f"compiling the CUDA kernel (once per process): {compile_seconds:.1f} s")
 
     lp0 = tetherlib.log_values(0.2, 22.0, args.size)
     tension = tetherlib.log_values(0.1, 220.0, args.size)
@@ -134,6 +137,19 @@ def main(argv=None):
           f"max |dAD| {np.nanmax(np.abs(gpu.average_deployment - cpu.average_deployment)):.2e} %; failed "
           f"trajectories {int(gpu.failed_count.sum())} (cuda) / {int(cpu.failed_count.sum())} (cpu); "
           f"NaN maps equal: {np.array_equal(np.isnan(gpu.final_length), np.isnan(cpu.final_length))}")
+    if not args.no_record and not numba.config.ENABLE_CUDASIM:
+        from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
+
+        record("bench_gpu", {
+            "compiling the CUDA kernel": f"{compile_seconds:.1f} s",
+            "kernel alone": f"{seconds:.3f} s for {count:,} trajectories ({count / seconds:,.0f} trajectories/s)",
+            "sweep(engine='cuda'), end to end": f"{gpu_seconds:.2f} s ({count / gpu_seconds:,.0f} trajectories/s)",
+            "sweep(engine='cpu'), this machine's cores": f"{cpu_seconds:.2f} s "
+                                                         f"({cpu_seconds / gpu_seconds:.1f}x the GPU's)",
+            "max per-IP |dL|, GPU against CPU": f"{difference.max():.2e} (IPs over 1e-9: "
+                                                f"{np.count_nonzero(difference > 1e-9)} of {ips:,})",
+            "PFD equal at every pair": pfd_equal,
+        }, f"GPU: {gpu_name}, {engine.THREADS_PER_BLOCK} threads per block; {label}")
     return 0
 
 

@@ -83,6 +83,7 @@ def main():
     parser.add_argument("--maps", type=int, default=40, help="maps per block (default 40)")
     parser.add_argument("--blocks", type=int, default=3, help="blocks per process, best kept (default 3)")
     parser.add_argument("--threads", default="1,2", help="numba thread counts, comma-separated (default 1,2)")
+    parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args()
     commit = args.baseline or baseline_commit()
     threads = [int(t) for t in args.threads.split(",")]
@@ -119,19 +120,28 @@ def main():
     print(f"| per 37 x 37 map | {resolved} | {here} | {here} / {resolved}: median (range) |")
     print("|---|---|---|---|")
     same = True
+    figures = {}
     for t in threads:
         for label, _, _ in SETTINGS:
             for measure_name, what in (("cpu", "CPU (all threads)"), ("wall", "wall")):
                 old = [r[label][measure_name] for r in results["baseline", t]]
                 new = [r[label][measure_name] for r in results["head", t]]
                 ratios = [n / o for n, o in zip(new, old)]
-                print(f"| {what}, {t} numba thread{'s' if t > 1 else ''}, {label} | {span(old)} | {span(new)} | "
-                      f"{statistics.median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f}) |")
+                row = f"{what}, {t} numba thread{'s' if t > 1 else ''}, {label}"
+                ratio = f"{statistics.median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f})"
+                print(f"| {row} | {span(old)} | {span(new)} | {ratio} |")
+                figures[row] = f"{resolved} {span(old)}, this checkout {span(new)}, ratio {ratio}"
             digests = {r[label]["digest"] for side in sides for r in results[side, t]}
             same = same and len(digests) == 1
     print()
     print("final lengths identical on both sides (bit for bit):" if same else "final lengths DIFFER between the sides:",
           same)
+    if not args.no_record:
+        from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
+
+        figures["final lengths bit for bit equal"] = same
+        record("bench_regression", figures, f"per 37 x 37 map, this checkout against {resolved}; {args.rounds} "
+               f"alternating rounds x {args.blocks} blocks of {args.maps} maps, best block per process")
     return 0
 
 
