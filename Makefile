@@ -1,4 +1,4 @@
-# Two commands on a fresh machine: `make test` and `make book` (see README.md).
+# The README's two commands, `make book` and `make test`, work on a fresh clone; the other targets serve them.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -8,12 +8,11 @@ export TETHERLIB_CACHE_DIR ?= $(CURDIR)/.cache/tetherlib
 
 .PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab bytecode
 
-## Quiet: one line while uv works (pinned below; installed into the venv by pip, it fetches and unpacks the
-## requirements in parallel: ~30 s on an empty cache against pip's ~2.5 min). Its log goes to .venv/install.log,
-## shown only if pip, the fallback when uv fails, fails too.
-## --compile-bytecode, as pip does: else the first import of numba, SciPy or Jupyter compiles their sources, once, or
-## in every process where PYTHONDONTWRITEBYTECODE is set, as on this project's machine (3-4 s CPU for each chapter's
-## kernel, 1.3 s for each `tetherlib` command). 14 s more to set up, 17 s less for `make book` (README, "Two commands").
+## The venv from requirements.txt, installed by uv (pinned below, put into the venv by pip), which fetches and
+## unpacks the requirements in parallel, several times faster than pip; pip is the fallback when uv fails. One line
+## while it works; its log goes to .venv/install.log, shown only if pip fails too.
+## --compile-bytecode, as pip does: else the first import of numba, SciPy or Jupyter compiles their sources, once,
+## or in every process where PYTHONDONTWRITEBYTECODE is set.
 UV_VERSION := 0.13.8
 PIP_INSTALL := $(PY) -m pip install --quiet --disable-pip-version-check --root-user-action=ignore
 $(STAMP): requirements.txt pyproject.toml
@@ -26,9 +25,8 @@ $(STAMP): requirements.txt pyproject.toml
 
 venv: $(STAMP)
 
-## tetherlib's own bytecode, for the same reason (an editable install is not compiled): 0.2 billion instructions
-## (about 0.06 s) off each `import tetherlib, tetherlib.cli` where PYTHONDONTWRITEBYTECODE is set; a few
-## milliseconds when it is up to date. A file that does not compile is left to the import, which says why.
+## tetherlib's own bytecode, for the same reason (an editable install is not compiled); next to nothing when it
+## is up to date. A file that does not compile is left to the import, which says why.
 bytecode: $(STAMP)
 	@$(PY) -m compileall -q tetherlib >/dev/null || true
 
@@ -64,17 +62,19 @@ lab: $(STAMP) bytecode
 test-quick: $(STAMP) bytecode
 	$(PY) -m pytest -m "not slow and not book and not browser"
 
-## Speed figures quoted in the README; first, maps against the baseline commit recorded in
-## benchmarks/baseline_commit.txt (alternating processes), so that a slowdown shows the day it lands.
+## The benchmarks, each adding its figures to benchmarks/RESULTS.md; first this checkout's maps against the commit
+## in benchmarks/baseline_commit.txt (alternating processes), so that a slowdown shows the day it lands.
 bench: $(STAMP) bytecode
 	$(PY) benchmarks/bench_regression.py
 	$(PY) benchmarks/bench_deployment.py
 	$(PY) benchmarks/bench_distributed.py
 	$(PY) benchmarks/bench_cold_start.py
 
-## numba's on-disk cache does not notice edits in imported modules: clear it after editing kernels.
+## numba's compiled kernels cached next to their sources; deleting them only frees disk space (the cache is keyed on
+## the kernels' sources: docs/caching.md).
 clean-numba-cache:
 	find tetherlib -name '*.nbi' -delete -o -name '*.nbc' -delete
 
+## The built book, its staging folder, the sweep cache and numba's cache.
 clean: clean-numba-cache
 	rm -rf _build _staging .cache
