@@ -26,11 +26,12 @@ $(STAMP): requirements.txt pyproject.toml
 
 venv: $(STAMP)
 
-## tetherlib's own bytecode, for the same reason (an editable install is not compiled): 0.2 billion instructions
-## (about 0.06 s) off each `import tetherlib, tetherlib.cli` where PYTHONDONTWRITEBYTECODE is set; a few
-## milliseconds when it is up to date. A file that does not compile is left to the import, which says why.
+## tetherlib's own bytecode and the book's studies' (book/studies), for the same reason (an editable install is
+## not compiled): 0.2 billion instructions (about 0.06 s) off each `import tetherlib, tetherlib.cli` where
+## PYTHONDONTWRITEBYTECODE is set; a few milliseconds when it is up to date. A file that does not compile is left
+## to the import, which says why.
 bytecode: $(STAMP)
-	@$(PY) -m compileall -q tetherlib >/dev/null || true
+	@$(PY) -m compileall -q tetherlib book/studies >/dev/null || true
 
 ## Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).
 browser-deps:
@@ -74,7 +75,7 @@ bench: $(STAMP) bytecode
 
 ## numba's on-disk cache does not notice edits in imported modules: clear it after editing kernels.
 clean-numba-cache:
-	find tetherlib -name '*.nbi' -delete -o -name '*.nbc' -delete
+	find tetherlib book/studies -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-numba-cache
 	rm -rf _build _staging .cache

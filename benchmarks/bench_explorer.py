@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_explorer.py [--repeats 30]
 
-Loads ``tetherlib/studies/explorer.js`` (the widget's ES module) into a blank page of Debian's
+Loads ``tetherlib/explorer.js`` (the widget's ES module) into a blank page of Debian's
 ``/usr/bin/chromium`` through playwright, with the method's constants from
 :func:`tetherlib.core.stepper.method_constants`, and times ``deploymentMap`` with the page's
 ``performance.now`` for a few pairs: at the explorer's tolerances (the library defaults, rtol 1e-8,
@@ -20,7 +20,7 @@ import platform
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.stepper import method_constants
 from tetherlib.maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL
-from tetherlib.studies.explorer import ESM
+from tetherlib.explorer import ESM
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",

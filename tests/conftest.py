@@ -66,11 +66,9 @@ def serve_directory(directory):
 
 
 def build_book_module():
-    sys.path.insert(0, str(ROOT / "tools"))
-    try:
-        import build_book
-    finally:
-        sys.path.pop(0)
+    """tools/build_book.py as a module (``tools`` is on pytest's ``pythonpath``, pyproject.toml)."""
+    import build_book
+
     return build_book
 
 

@@ -1,38 +1,17 @@
 """The book's chapters: stored without outputs, runnable by papermill with fast parameters, bad parameters fail early."""
 
 import json
+import os
 import pathlib
+import subprocess
+import sys
 
 import pytest
 import yaml
+from build_book import FAST  # tools/build_book.py (pytest's pythonpath)
 from conftest import build_book_module
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-# Parameters that make each chapter fast (coarse grids); every chapter of the toc must be here.
-FAST = {
-    "book/intro": {"step_deg": 30.0, "log_points": 5},
-    "book/01_model": {},
-    "book/02_dimensional": {"step_deg": 30.0, "grid_points": 3},
-    "book/03_nondimensional": {"step_deg": 30.0, "log_points": 5, "grid_points": 6},
-    "book/04_applications": {"step_deg": 30.0, "log_points": 5},
-    "book/05_explorer": {"step_deg": 30.0, "log_points": 5},
-    "book/06_full_deployment": {"step_deg": 30.0, "log_points": 5, "points": 3},
-    "book/07_convergence": {"step_deg": 30.0, "fine_step_deg": 15.0},
-    "book/08_friction": {"step_deg": 30.0, "log_points": 5},
-    "book/09_design": {"step_deg": 30.0, "points": 5},
-    "book/10_dispersion": {"step_deg": 30.0, "fine_step_deg": 10.0, "samples": 200},
-    "book/11_gravity": {"step_deg": 30.0, "sensitivity_step_deg": 30.0, "points": 3, "refinements": 1},
-    "book/12_duration": {"step_deg": 15.0},
-    "book/13_massive_tether": {"step_deg": 30.0, "elastic_step_deg": 90.0, "segments": 2, "refinements": 1,
-                               "elastic_missions": 1},
-    "book/figure_index": {"step_deg": 30.0},
-    "book/a1_ad_offset": {"step_deg": 30.0},
-    "book/a2_convergence_details": {"step_deg": 30.0, "fine_step_deg": 15.0},
-    "book/a3_gravity_thresholds": {"step_deg": 30.0, "sensitivity_step_deg": 30.0, "points": 3, "refinements": 1},
-    "book/a4_design_cli": {"step_deg": 30.0, "points": 5},
-    "book/a5_dispersion_details": {"step_deg": 30.0, "fine_step_deg": 10.0, "samples": 200},
-}
 
 
 def test_progress_bars_follow_the_environment(monkeypatch):
@@ -47,6 +26,21 @@ def test_progress_bars_follow_the_environment(monkeypatch):
     monkeypatch.delenv("TETHERLIB_PROGRESS")
     monkeypatch.setenv("TQDM_DISABLE", "1")
     assert not show_progress(True)
+
+
+def test_chapter_kernels_import_the_studies_from_the_book(tmp_path, monkeypatch):
+    """The chapters' kernels find ``studies`` in book/studies itself, whatever their working directory
+    (tools/build_book.py ``kernel_environment``), and a worker that runs several chapters adds it once."""
+    build_book = build_book_module()
+    monkeypatch.setenv("PYTHONPATH", "/elsewhere")
+    environment = build_book.kernel_environment()
+    assert environment["PYTHONPATH"].split(os.pathsep) == [str(ROOT / "book"), "/elsewhere"]
+    assert environment["TQDM_DISABLE"] == "1" and environment["TETHERLIB_PROGRESS"] == "0"
+    monkeypatch.setenv("PYTHONPATH", environment["PYTHONPATH"])
+    assert build_book.kernel_environment() == environment
+    found = subprocess.run([sys.executable, "-c", "import studies; print(studies.__file__)"], cwd=tmp_path,
+                           env=dict(os.environ, **environment), capture_output=True, text=True, check=True)
+    assert found.stdout.strip() == str(ROOT / "book" / "studies" / "__init__.py")
 
 
 def test_build_collapses_code_and_moves_the_parameters_to_the_end(tmp_path, monkeypatch):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib.studies import case_studies as cs
-from tetherlib.studies.paper import CASE_A, CASE_B_PAPER, GRID_LP0, GRID_TENSION
+from studies import case_studies as cs
+from studies.paper import CASE_A, CASE_B_PAPER, GRID_LP0, GRID_TENSION
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 import pytest
 
-from tetherlib.studies.chapters import check_parameters
+from studies.chapters import check_parameters
 
 
 def test_good_parameters_pass_silently():

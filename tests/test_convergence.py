@@ -1,4 +1,4 @@
-"""How much to trust the maps (tetherlib.studies.tolerance, stop_detection, attitude_step, initial_length; book chapter 07_convergence).
+"""How much to trust the maps (studies.tolerance, stop_detection, attitude_step, initial_length; book chapter 07_convergence).
 
 Tolerance, stop detection, IP step and initial length: closed forms and
 synthetic sequences for the quadrature and extrapolation helpers; the paper's
@@ -16,7 +16,7 @@ import pytest
 import tetherlib
 from tetherlib import FULL, STOPPED
 from tetherlib.maps import DeploymentMap
-from tetherlib.studies import attitude_step, initial_length, paper, settings, stop_detection, tolerance
+from studies import attitude_step, initial_length, paper, settings, stop_detection, tolerance
 
 ROW_3 = paper.TABLE_1[2].nondimensional  # 100 mN, 17.5 kg, 5 m/s
 ROW_6 = paper.TABLE_1[5].nondimensional  # 50 mN, 17.5 kg, 4 m/s (printed twice)

@@ -13,7 +13,7 @@ import tetherlib
 from tetherlib import design
 from tetherlib import full_deployment as boundary
 from tetherlib.core.constants import MINIMUM_BODY_MASS_PAPER_KG, TOTAL_MASS_PAPER_KG
-from tetherlib.studies.paper import CASE_B_ALTITUDE_M, CASE_B_LENGTH_M, CASE_B_PAPER, GRID_LP0, GRID_TENSION
+from studies.paper import CASE_B_ALTITUDE_M, CASE_B_LENGTH_M, CASE_B_PAPER, GRID_LP0, GRID_TENSION
 
 H, LF = CASE_B_ALTITUDE_M, CASE_B_LENGTH_M
 PAPER_CHOICE = dict(tension_N=CASE_B_PAPER["tension_mN"] * 1e-3, mass_kg=17.5, speed_mps=CASE_B_PAPER["speed_mps"])

@@ -1,4 +1,4 @@
-"""Section V: parameter ranges and the dimensional check of Eq. (7) (tetherlib.studies.nondimensional)."""
+"""Section V: parameter ranges and the dimensional check of Eq. (7) (studies.nondimensional)."""
 
 import math
 
@@ -8,8 +8,8 @@ import pytest
 import tetherlib
 from tetherlib.core import equations
 from tetherlib.core.stepper import FULL, STOPPED
-from tetherlib.studies import nondimensional as dimensional
-from tetherlib.studies.paper import GRID_LP0, GRID_TENSION, TABLE_1
+from studies import nondimensional as dimensional
+from studies.paper import GRID_LP0, GRID_TENSION, TABLE_1
 
 
 def test_ranges_match_the_paper():

@@ -1,4 +1,4 @@
-"""Attitude dispersion: Monte Carlo probability of full deployment (chapter 10_dispersion, tetherlib.studies.dispersion)."""
+"""Attitude dispersion: Monte Carlo probability of full deployment (chapter 10_dispersion, studies.dispersion)."""
 
 import math
 
@@ -9,7 +9,7 @@ from scipy import stats
 import tetherlib
 from tetherlib.core.equations import LINEAR
 from tetherlib.core.stepper import FULL, deploy
-from tetherlib.studies import dispersion, paper
+from studies import dispersion, paper
 
 Z95 = stats.norm.ppf(0.975)
 FIG_7 = paper.TABLE_1[5].nondimensional    # 50 mN, 17.5 kg, 4 m/s: PFD 48 %

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib.studies import duration, paper
+from studies import duration, paper
 
 FIG_5 = next(c for c in paper.TABLE_1 if c.figure == "Fig. 5")   # stops and full deployments side by side
 

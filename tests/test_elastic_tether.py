@@ -1,4 +1,4 @@
-"""The elastic lumped-mass tether (:mod:`tetherlib.studies.elastic_tether`): the check of the straight model.
+"""The elastic lumped-mass tether (:mod:`studies.elastic_tether`): the check of the straight model.
 
 Independent truths: the closed-form impact of a mass on a spring; convergence to the straight massive
 tether in N (with a measured order) and in κ → ∞ (first order in 1/κ); the massless model as ρ → 0;
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib.studies.elastic_tether import (
+from studies.elastic_tether import (
     _accelerations,
     _create_node,
     deploy_elastic,

@@ -1,6 +1,6 @@
 """The explorer: what the page computes and draws must be what the library computes.
 
-The in-page integrator (``tetherlib/studies/explorer.js``) is run here by Node.js, the same
+The in-page integrator (``tetherlib/explorer.js``) is run here by Node.js, the same
 ES module the browser loads, against :func:`tetherlib.deployment_map`; the book page itself is
 driven in headless Chromium by ``tests/test_explorer_browser.py``.
 """
@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import tetherlib
+from tetherlib import explorer
 from tetherlib.core import constants
 from tetherlib.core.grid import reduce_grid
 from tetherlib.core.stepper import method_constants
 from tetherlib.maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, integrate_reduced
-from tetherlib.studies import explorer
 
 # Pairs on no grid of the book (among them the paper's (2.02, 2.87)); (0.25, 0.13) has an IP whose
 # stop is a dip of L′ below 0 that recovers inside one step; (3.3, 0.9) deploys fully from every IP.
@@ -86,8 +86,8 @@ def test_page_kernel_gives_the_library_maps(tmp_path, step_deg, rtol, atol):
 
 
 def test_the_pairs_lie_on_no_grid_of_the_book():
-    from tetherlib.studies.case_studies import grid_axes
-    from tetherlib.studies.paper import log_axes
+    from studies.case_studies import grid_axes
+    from studies.paper import log_axes
     from tetherlib.sweeps import log_values
 
     grids = [log_axes(101), grid_axes(30), (log_values(0.2, 22.0, 16), log_values(0.1, 220.0, 16))]
@@ -150,6 +150,22 @@ def test_explorer_hands_the_page_the_library_constants():
     state_size = sum(len(str(value)) for value in view.get_state().values())
     assert state_size < 100_000, "no precomputed maps travel with the page"
     assert view.current_ad is None and view.computed_for == {}, "the page computes the first map"
+
+
+def test_the_background_is_the_books_log_map(cache_dir):
+    """The explorer (in the library) takes the paper's ranges and shades the log map of Figs. 14–15 that the
+    book's studies compute (studies.paper): the same sweep, so chapter 05 reads the front page's from the cache."""
+    from studies import paper
+    from tetherlib.plotting import deployment_shade
+
+    assert explorer.LP0_RANGE == paper.LOG_LP0_RANGE and explorer.TENSION_RANGE == paper.LOG_TENSION_RANGE
+    view = explorer.explore(log_points=4)
+    cached = sorted(cache_dir.rglob("*"))
+    book = paper.log_maps(points=4, progress=False)
+    assert sorted(cache_dir.rglob("*")) == cached, "the book's log map is the explorer's, read from the cache"
+    shades = deployment_shade(book.average_deployment, book.full_deployment >= 100.0).astype(np.uint8)
+    assert view.log_shades_b64 == base64.b64encode(shades.tobytes()).decode("ascii")
+    assert view.log_range == [*paper.LOG_LP0_RANGE, *paper.LOG_TENSION_RANGE]
 
 
 def test_page_eq7_uses_the_library_constants(tmp_path):

@@ -16,7 +16,7 @@ from test_browser import SHOTS, open_page
 from test_explorer import PAIRS
 
 import tetherlib
-from tetherlib.studies import explorer as explorer_module
+from tetherlib import explorer as explorer_module
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

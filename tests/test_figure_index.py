@@ -2,7 +2,7 @@
 
 import math
 
-from tetherlib.studies import paper
+from studies import paper
 
 
 def test_index_covers_figures_3_to_22_and_table_1():

@@ -1,4 +1,4 @@
-"""Velocity-dependent deployer friction T = T₀ + k L̇² (chapter 08_friction, tetherlib.studies.friction)."""
+"""Velocity-dependent deployer friction T = T₀ + k L̇² (chapter 08_friction, studies.friction)."""
 
 import json
 import math
@@ -12,7 +12,7 @@ from scipy.special import lambertw
 
 import tetherlib
 from tetherlib import cli
-from tetherlib.studies import friction, paper
+from studies import friction, paper
 
 L0 = tetherlib.INITIAL_LENGTH
 

@@ -12,7 +12,7 @@ import tetherlib
 from conftest import cli_in_this_process
 from tetherlib.core.equations import first_order_gravity, jacobi_integral_exact, rhs_cartesian, rhs_exact
 from tetherlib.parameters import length_ratio, mass_fraction, to_nondimensional
-from tetherlib.studies import full_physics
+from studies import full_physics
 from tetherlib.sweeps import sweep
 from tetherlib.trajectory import trajectory
 
@@ -251,7 +251,7 @@ def test_compiled_force_reads_rebounds_own_layout():
     bodies towards each other with the two accelerations it is given (one evaluation, against the formula)."""
     import rebound
 
-    from tetherlib.studies import rebound_force
+    from studies import rebound_force
 
     words = rebound_force._layout()
     assert words["particle.x"] * 8 == rebound.Particle.x.offset

@@ -1,4 +1,4 @@
-"""Section IV generators (tetherlib.studies.dimensional_trends, attitude_symmetry, ode45): Table 1 counts, trends, symmetries, the ode45 re-implementation."""
+"""Section IV generators (studies.dimensional_trends, attitude_symmetry, ode45): Table 1 counts, trends, symmetries, the ode45 re-implementation."""
 
 import dataclasses
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import tetherlib
-from tetherlib.studies import ad_offset, attitude_symmetry, dimensional_trends, ode45
-from tetherlib.studies.paper import TABLE_1
+from studies import ad_offset, attitude_symmetry, dimensional_trends, ode45
+from studies.paper import TABLE_1
 
 
 def test_table_1_pfd_is_the_printed_count():

@@ -1,24 +1,29 @@
 """tetherlib: deployment of tethered satellite systems (Mantri, Mazzoleni & Padgett).
 
-Three floors, each importing only from the floors below it:
+Two floors, each importing only from the floor below it:
 
 * :mod:`tetherlib.core` — the kernels: float-only numba code on tuples (constants,
   the equations of motion, the Dormand–Prince stepper with its event location,
   the attitude grid and its symmetries, the parallel batch loop).  It imports
-  nothing else of tetherlib; other engines compile from it.
+  nothing else of tetherlib; other engines compile from it (on a GPU:
+  :mod:`tetherlib.core.cuda`, the ``cuda`` extra).
 * the library, at the package top — the validated public API a mission designer
   imports: nondimensional parameters (:mod:`~tetherlib.parameters`), maps
   (:mod:`~tetherlib.maps`), trajectories (:mod:`~tetherlib.trajectory`), sweeps
   and their cache (:mod:`~tetherlib.sweeps`, :mod:`~tetherlib.cache`; on a Dask
-  cluster: :mod:`~tetherlib.distributed`), the
+  cluster: :mod:`~tetherlib.distributed`, the ``distributed`` extra), the
   full-deployment law (:mod:`~tetherlib.full_deployment`), the design tool
-  (:mod:`~tetherlib.design`), plotting (:mod:`~tetherlib.plotting`) and the CLI
+  (:mod:`~tetherlib.design`), plotting (:mod:`~tetherlib.plotting`), the
+  explorer widget (:mod:`~tetherlib.explorer`, the ``widgets`` extra) and the CLI
   (:mod:`~tetherlib.cli`).
-* :mod:`tetherlib.studies` — the generators behind the book's chapters, one
-  module per thing studied.
+
+The generators behind the book's chapters are the book's, not the package's: the
+``studies`` package in ``book/studies`` of the repository, which imports tetherlib
+(nothing in tetherlib imports it).  Importing ``tetherlib`` loads none of the
+optional extras.
 """
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
 from .core.stepper import FAILED, FULL, STOPPED

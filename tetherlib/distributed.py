@@ -16,8 +16,9 @@ the same tetherlib installed, not a shared file system.  A worker loads the
 kernels from numba's on-disk cache (set ``NUMBA_CACHE_DIR`` where the package is
 read-only) or compiles them once.
 
-``dask`` and ``distributed`` are imported here only, and only when a scheduler is
-given: ``import tetherlib`` neither needs nor loads them.
+``dask`` and ``distributed`` (the ``distributed`` extra: ``pip install 'tetherlib[distributed]'``) are
+imported here only, and only when a scheduler is given: ``import tetherlib`` neither needs nor loads
+them, and without them a sweep given a scheduler fails with a one-line ``ImportError`` that says so.
 """
 
 import contextlib
@@ -35,8 +36,7 @@ def _distributed():
     try:
         import distributed
     except ImportError as error:
-        raise ImportError("a scheduler needs the packages dask and distributed "
-                          "(pip install dask distributed)") from error
+        raise ImportError("a scheduler needs dask and distributed: pip install 'tetherlib[distributed]'") from error
     return distributed
 
 

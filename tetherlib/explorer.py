@@ -19,25 +19,43 @@ page (typed, dragged, from the mission panel) and setting them from Python redra
 ``current_ad``, ``current_pfd``, :attr:`MapView.final_length`, :attr:`MapView.outcome` and
 ``current_extremes`` hold the map shown, ``computed_for`` the pair and settings it belongs to.
 The pair is never rounded on the way: what is typed or set is what is computed and shown.
+
+In a notebook: ``from tetherlib.explorer import explore; explore()``.  The widget needs the
+``widgets`` extra (``pip install 'tetherlib[widgets]'``: anywidget, ipywidgets); without it this
+module's import fails with a one-line ``ImportError`` that says so.  ``import tetherlib`` never
+imports this module.
 """
 
 import base64
 from pathlib import Path
 
-import anywidget
 import numpy as np
-import traitlets
 
-from .._validation import check_number, check_step_deg, check_tolerances
-from ..core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
-from ..core.stepper import FAILED, FULL, method_constants
-from ..maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, deployment_map
-from ..parameters import to_nondimensional
-from ..plotting import deployment_shade
-from .paper import LOG_LP0_RANGE, LOG_TENSION_RANGE, log_maps
+try:  # the [widgets] extra (anywidget brings ipywidgets and traitlets)
+    import anywidget
+    import traitlets
+except ImportError:
+    raise ImportError("tetherlib.explorer needs anywidget and ipywidgets: pip install 'tetherlib[widgets]'") from None
+
+from ._validation import check_number, check_step_deg, check_tolerances
+from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
+from .core.stepper import FAILED, FULL, method_constants
+from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, deployment_map
+from .parameters import to_nondimensional
+from .plotting import deployment_shade
+from .sweeps import log_values, sweep
 
 ESM = Path(__file__).with_name("explorer.js")
-"""The widget's JavaScript (an ES module; also imported by the browser tests and the benchmark)."""
+"""The widget's JavaScript (an ES module, package data of tetherlib; also read by the browser tests and the benchmark)."""
+
+LP0_RANGE = (0.2, 22.0)
+"""The L̃′₀ the explorer takes, and the L̃′₀ axis of its background log map: the paper's range (Figs. 14–15)."""
+
+TENSION_RANGE = (0.1, 220.0)
+"""The T̃₀ the explorer takes, and the T̃₀ axis of its background log map: the paper's range (Figs. 14–15)."""
+
+LOG_STEP_DEG = 5.0
+"""The IP step of the background log map's deployment maps, degrees (the paper's, as the book's Figs. 14–15)."""
 
 STEP_CHOICES = (5.0, 2.5, 1.0)
 """IP steps the page integrates, degrees (any other ``step_deg`` given is added)."""
@@ -121,15 +139,15 @@ class MapView(anywidget.AnyWidget):
     log_shades_b64 = traitlets.Unicode("").tag(sync=True)
     log_lp0_count = traitlets.Int(0).tag(sync=True)
     log_tension_count = traitlets.Int(0).tag(sync=True)
-    log_range = traitlets.List(traitlets.Float(), [*LOG_LP0_RANGE, *LOG_TENSION_RANGE]).tag(sync=True)
+    log_range = traitlets.List(traitlets.Float(), [*LP0_RANGE, *TENSION_RANGE]).tag(sync=True)
 
     @traitlets.validate("lp0")
     def _valid_lp0(self, proposal):
-        return check_number("lp0", proposal["value"], *LOG_LP0_RANGE)
+        return check_number("lp0", proposal["value"], *LP0_RANGE)
 
     @traitlets.validate("tension")
     def _valid_tension(self, proposal):
-        return check_number("tension", proposal["value"], *LOG_TENSION_RANGE)
+        return check_number("tension", proposal["value"], *TENSION_RANGE)
 
     @traitlets.validate("step_deg")
     def _valid_step(self, proposal):
@@ -201,7 +219,10 @@ class MapView(anywidget.AnyWidget):
 
 
 def _log_background(view, log_points, rtol, atol):
-    grid = log_maps(points=log_points, rtol=rtol, atol=atol, progress=False)
+    """The AD shades of the ``log_points`` × ``log_points`` log-spaced map over :data:`LP0_RANGE` ×
+    :data:`TENSION_RANGE` (a cached :func:`tetherlib.sweep`, the same as the book's Figs. 14–15) into ``view``."""
+    lp0, tension = log_values(*LP0_RANGE, log_points), log_values(*TENSION_RANGE, log_points)
+    grid = sweep(lp0, tension, LOG_STEP_DEG, rtol, atol, progress=False)
     shades = deployment_shade(grid.average_deployment, grid.full_deployment >= 100.0).astype(np.uint8)
     view.log_shades_b64 = base64.b64encode(shades.tobytes()).decode("ascii")
     view.log_lp0_count = int(grid.lp0.size)
@@ -245,8 +266,8 @@ def explore(lp0=None, tension=None, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
     step_deg = check_step_deg(step_deg)
     rtol, atol = check_tolerances(rtol, atol)
     default_lp0, default_tension = mission_pair()
-    lp0 = check_number("lp0", default_lp0 if lp0 is None else lp0, *LOG_LP0_RANGE)
-    tension = check_number("tension", default_tension if tension is None else tension, *LOG_TENSION_RANGE)
+    lp0 = check_number("lp0", default_lp0 if lp0 is None else lp0, *LP0_RANGE)
+    tension = check_number("tension", default_tension if tension is None else tension, *TENSION_RANGE)
     drag = check_number("drag", drag, 0.0)
     if gravity not in ("linear", "exact"):
         raise ValueError(f"gravity must be 'linear' or 'exact', got {gravity!r}")

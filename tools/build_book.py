@@ -2,7 +2,7 @@
 
     python tools/build_book.py            # what `make book` runs
     python tools/build_book.py --execute-only --parameters book/02_dimensional.ipynb step_deg=30
-    python tools/build_book.py --fast     # every chapter with its fast parameters (tests/test_book.py FAST)
+    python tools/build_book.py --fast     # every chapter with its fast parameters (FAST below)
 
 Chapters run side by side (``--jobs``, default: up to 2 worker processes, one per core), the slowest
 first (:func:`next_chapter`: the longer of the clean-clone time and the last build's), a chapter that
@@ -19,7 +19,8 @@ Steps (each fails loudly):
 2. copy ``_config.yml``, ``_toc.yml``, ``_ext/`` and ``book/`` into ``_staging/`` and run
    every chapter there with papermill (outputs and widget state saved into the
    staged notebooks; the sources stay without outputs), with progress bars off
-   (``TQDM_DISABLE=1``, ``TETHERLIB_PROGRESS=0`` in the kernel's environment); in the staged copies every code cell
+   (``TQDM_DISABLE=1``, ``TETHERLIB_PROGRESS=0`` in the kernel's environment) and the chapters' ``studies``
+   package imported from ``book/studies`` itself (``PYTHONPATH``, not staged); in the staged copies every code cell
    but the ``parameters`` cells is tagged ``hide-input`` (Jupyter Book's toggle), and a
    chapter whose outputs hold a stderr stream is reported;
 3. ``jupyter-book build _staging -W -n --keep-going`` with execution off, into ``_build/html``.
@@ -50,6 +51,10 @@ EXECUTED = STAGING / ".executed.json"
 """What the last run of the chapters did: when it started, with which parameters, each chapter's outcome."""
 BUILT = ROOT / "_build" / "book-build.json"
 """When the HTML in ``_build/html`` was started and how (written once it is complete)."""
+STUDIES_PATH = ROOT / "book"
+"""Where the chapters' kernels import the ``studies`` package from (``book/studies``): the sources, as the
+editable ``tetherlib`` is, not a staged copy, so that their bytecode and numba's cache of their kernels
+(``book/studies/__pycache__``) are the ones the tests and ``make lab`` use too."""
 CACHE = ROOT / ".cache" / "tetherlib"
 """The sweep cache when ``TETHERLIB_CACHE_DIR`` is not set (the Makefile's default too)."""
 EXPECTED_SECONDS = {
@@ -77,6 +82,34 @@ AFTER = {
 never compute the same sweep side by side: A2 the tolerance studies and grid sweeps of 07, A3 the REBOUND
 threshold search of 11, 03–06 and 08 the 101 × 101 log-spaced maps of the front page (08 at k̃ = 0), 03 the
 30 × 30 grid of 07 at the library's tolerances."""
+
+
+FAST = {
+    "book/intro": {"step_deg": 30.0, "log_points": 5},
+    "book/01_model": {},
+    "book/02_dimensional": {"step_deg": 30.0, "grid_points": 3},
+    "book/03_nondimensional": {"step_deg": 30.0, "log_points": 5, "grid_points": 6},
+    "book/04_applications": {"step_deg": 30.0, "log_points": 5},
+    "book/05_explorer": {"step_deg": 30.0, "log_points": 5},
+    "book/06_full_deployment": {"step_deg": 30.0, "log_points": 5, "points": 3},
+    "book/07_convergence": {"step_deg": 30.0, "fine_step_deg": 15.0},
+    "book/08_friction": {"step_deg": 30.0, "log_points": 5},
+    "book/09_design": {"step_deg": 30.0, "points": 5},
+    "book/10_dispersion": {"step_deg": 30.0, "fine_step_deg": 10.0, "samples": 200},
+    "book/11_gravity": {"step_deg": 30.0, "sensitivity_step_deg": 30.0, "points": 3, "refinements": 1},
+    "book/12_duration": {"step_deg": 15.0},
+    "book/13_massive_tether": {"step_deg": 30.0, "elastic_step_deg": 90.0, "segments": 2, "refinements": 1,
+                               "elastic_missions": 1},
+    "book/figure_index": {"step_deg": 30.0},
+    "book/a1_ad_offset": {"step_deg": 30.0},
+    "book/a2_convergence_details": {"step_deg": 30.0, "fine_step_deg": 15.0},
+    "book/a3_gravity_thresholds": {"step_deg": 30.0, "sensitivity_step_deg": 30.0, "points": 3, "refinements": 1},
+    "book/a4_design_cli": {"step_deg": 30.0, "points": 5},
+    "book/a5_dispersion_details": {"step_deg": 30.0, "fine_step_deg": 10.0, "samples": 200},
+}
+"""Papermill parameters that make each chapter fast (coarse grids): the draft ``--fast`` builds, which the
+chapter and browser tests check when no full build is fresh (``tests/conftest.py`` ``book_build``), and
+what ``tests/test_book.py`` runs each chapter with.  Every chapter of the table of contents must be here."""
 
 
 def chapters():
@@ -116,7 +149,8 @@ def stage():
     for name in ("_config.yml", "_toc.yml"):
         shutil.copy(ROOT / name, STAGING / name)
     shutil.copytree(ROOT / "_ext", STAGING / "_ext")
-    shutil.copytree(ROOT / "book", STAGING / "book", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    # not book/studies: the chapters import it from the sources (STUDIES_PATH)
+    shutil.copytree(ROOT / "book", STAGING / "book", ignore=shutil.ignore_patterns(".ipynb_checkpoints", "studies"))
 
 
 def add_launch_hint(source, target):
@@ -200,12 +234,7 @@ def collapse_code(target):
 
 
 def fast_parameters():
-    """The fast parameters of every chapter (``tests/test_book.py`` FAST), keyed by notebook path."""
-    sys.path.insert(0, str(ROOT / "tests"))
-    try:
-        from test_book import FAST
-    finally:
-        sys.path.pop(0)
+    """The fast parameters of every chapter (:data:`FAST`), keyed by notebook path."""
     return {ROOT / f"{name}.ipynb": values for name, values in FAST.items()}
 
 
@@ -252,14 +281,21 @@ def kernel_log(notebook):
     return KERNEL_LOGS / f"{Path(notebook).stem}.log"
 
 
+def kernel_environment():
+    """What a chapter's kernel gets on top of this process's environment: no progress bars in the built pages
+    (:func:`tetherlib.sweeps.show_progress`) and :data:`STUDIES_PATH` first on ``PYTHONPATH``."""
+    folder = str(STUDIES_PATH)
+    others = [path for path in os.environ.get("PYTHONPATH", "").split(os.pathsep) if path and path != folder]
+    return dict(TQDM_DISABLE="1", TETHERLIB_PROGRESS="0", PYTHONPATH=os.pathsep.join([folder, *others]))
+
+
 def execute(notebook, target, parameters=None, log_output=False):
     """Run ``notebook`` with papermill into ``target`` (in the notebook's folder as working directory).
 
     The kernel's own process output goes to :func:`kernel_log`."""
     import papermill
 
-    # the kernel inherits these: no progress bar in the built pages (tetherlib.sweeps.show_progress)
-    os.environ.update(TQDM_DISABLE="1", TETHERLIB_PROGRESS="0")
+    os.environ.update(kernel_environment())  # the kernel inherits them
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="tetherlib-kernel-") as sockets:
         papermill.execute_notebook(str(notebook), str(target), parameters=parameters or {}, kernel_name="python3",
@@ -445,7 +481,7 @@ def main(argv=None):
     parser.add_argument("--parameters", nargs="+", metavar=("NOTEBOOK", "NAME=VALUE"),
                         help="run only NOTEBOOK, with these papermill parameters")
     parser.add_argument("--fast", action="store_true",
-                        help="run every chapter with its fast parameters (tests/test_book.py FAST): a quick draft")
+                        help="run every chapter with its fast parameters (FAST in this script): a quick draft")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                         help="chapters run side by side (default: %(default)s)")
     args = parser.parse_args(argv)

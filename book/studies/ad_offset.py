@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import check_array
-from ..core.grid import reduce_grid
-from ..core.stepper import FULL
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, attitude_grid, deployment_map
-from ..parameters import to_nondimensional
-from ..trajectory import trajectory
+from tetherlib._validation import check_array
+from tetherlib.core.grid import reduce_grid
+from tetherlib.core.stepper import FULL
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, attitude_grid, deployment_map
+from tetherlib.parameters import to_nondimensional
+from tetherlib.trajectory import trajectory
 from .ode45 import RECORDINGS, ode45_map
 
 
@@ -79,7 +79,7 @@ def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
     Parameters
     ----------
     configurations : sequence of Configuration
-        Dimensional configurations (e.g. :data:`tetherlib.studies.paper.TABLE_1`).
+        Dimensional configurations (e.g. :data:`studies.paper.TABLE_1`).
     step_deg : float
         IP grid step for every hypothesis.
     rtol, atol : float
@@ -91,7 +91,7 @@ def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
         The first is the reference (``"book"``).  Hypotheses that change only how the library's
         runs are recorded or averaged report the book's PFD; the ode45-clone ones report their own.
     """
-    from ..core.constants import EARTH_MASS_PAPER_KG, NEWTON_G_PAPER
+    from tetherlib.core.constants import EARTH_MASS_PAPER_KG, NEWTON_G_PAPER
 
     loose = dict(rtol=1e-3, atol=1e-6)
     results = {}

@@ -12,14 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import check_array, check_step_deg, check_tolerances, check_whole
-from ..core.stepper import FULL
-from ..maps import (
+from tetherlib._validation import check_array, check_step_deg, check_tolerances, check_whole
+from tetherlib.core.stepper import FULL
+from tetherlib.maps import (
     DEFAULT_ATOL,
     DEFAULT_RTOL,
     deployment_map,
 )
-from .settings import _check_configurations, _check_positive_finite
+from .settings import check_configurations, check_positive_finite
 from .stored import cached_study
 
 
@@ -163,7 +163,7 @@ def richardson(values, steps, order):
         raise ValueError(f"values and steps must have the same length >= 2, got {values.size} and {steps.size}")
     if np.any(np.diff(steps) >= 0):
         raise ValueError("steps must be strictly decreasing")
-    order = _check_positive_finite("order", order)
+    order = check_positive_finite("order", order)
     h1, h2 = steps[-2] ** order, steps[-1] ** order
     return float(values[-1] + (values[-1] - values[-2]) * h2 / (h1 - h2))
 
@@ -330,7 +330,7 @@ def step_study(lp0, tension, steps_deg=(5.0, 2.5, 1.0), rtol=DEFAULT_RTOL, atol=
     -------
     StepStudy
     """
-    lp0, tension = _check_configurations(lp0, tension)
+    lp0, tension = check_configurations(lp0, tension)
     steps = np.array([check_step_deg(s) for s in np.atleast_1d(np.asarray(steps_deg, dtype=float))])
     if steps.size < 3 or np.any(np.diff(steps) >= 0):
         raise ValueError(f"steps_deg must hold at least 3 strictly decreasing steps, got {tuple(steps_deg)!r}")

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_array
-from ..core.stepper import FULL
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL
-from ..trajectory import trajectory
+from tetherlib._validation import check_array
+from tetherlib.core.stepper import FULL
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL
+from tetherlib.trajectory import trajectory
 
 
 def roll_mirror_defect(result):

@@ -2,7 +2,7 @@
 
 Each function returns data; the book chapter ``04_applications`` shows it and
 :mod:`tetherlib.plotting` draws it.  The paper's printed numbers come from
-:mod:`tetherlib.studies.paper` (``CASE_A``, ``CASE_B_*``) and, for what it does not hold,
+:mod:`studies.paper` (``CASE_A``, ``CASE_B_*``) and, for what it does not hold,
 from the constants below (the operating ranges of Section IV and the
 conclusions the paper draws in Section VI.A).
 
@@ -21,15 +21,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_number, check_positive, check_whole
-from ..core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, STANDARD_GRAVITY_MPS2
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from ..parameters import orbital_rate, to_dimensional, to_nondimensional
-from ..sweeps import sweep
+from tetherlib._validation import check_number, check_positive, check_whole
+from tetherlib.core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, STANDARD_GRAVITY_MPS2
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from tetherlib.parameters import orbital_rate, to_dimensional, to_nondimensional
+from tetherlib.sweeps import sweep
 from .paper import CASE_A, CASE_B_ALTITUDE_M, CASE_B_LENGTH_M, CASE_B_PAPER, GRID_LP0, GRID_TENSION
 
 # --------------------------------------------------------------------------------------------
-# The paper's numbers that tetherlib.studies.paper does not hold
+# The paper's numbers that studies.paper does not hold
 # --------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ CASE_A_CLAIMS = {
     "A2": Claim(Interval(50.0, 75.0), Interval(0.0, 25.0, closed_low=False)),  # Figs. 18-19
     "A3": Claim(Interval(100.0, 100.0), Interval(100.0, 100.0)),             # Fig. 21 / Figs. 12-13
 }
-"""Section VI.A's readings of the charts, per step label of :data:`tetherlib.studies.paper.CASE_A`."""
+"""Section VI.A's readings of the charts, per step label of :data:`studies.paper.CASE_A`."""
 
 CASE_A_DECIMALS = 2
 """Case A's pairs are printed with two decimals (e.g. 1.01, 5.02, 1.40)."""
@@ -159,7 +159,7 @@ class CaseAStep:
 
     Attributes
     ----------
-    step : tetherlib.studies.paper.CaseStep
+    step : studies.paper.CaseStep
         The paper's step (description, configuration, printed pair).
     paper_pair : tuple
         (L̃′₀, T̃₀) as printed.
@@ -209,8 +209,8 @@ def case_a(step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, maps=True, steps=
         IP grid step and tolerances of the maps (:func:`tetherlib.deployment_map`).
     maps : bool
         Compute the deployment maps at the printed, the recomputed and the h = 0 pair of every step.
-    steps : sequence of tetherlib.studies.paper.CaseStep
-        The steps (default: :data:`tetherlib.studies.paper.CASE_A`).
+    steps : sequence of studies.paper.CaseStep
+        The steps (default: :data:`studies.paper.CASE_A`).
 
     Returns
     -------

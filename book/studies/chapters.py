@@ -7,7 +7,7 @@ one-line ``ValueError`` instead of deep inside a computation.
 
 import math
 
-from .._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
+from tetherlib._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
 
 
 def _at_least_zero(name, value):

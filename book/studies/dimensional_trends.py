@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_array, check_number, check_positive, check_whole
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from ..parameters import to_nondimensional
+from tetherlib._validation import check_array, check_number, check_positive, check_whole
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from tetherlib.parameters import to_nondimensional
 from .paper import SECTION_IV_ALTITUDE_M, SECTION_IV_LENGTH_M, TABLE_1, TableRow
 from .settings import least_passing
 
@@ -41,7 +41,7 @@ def table_1_rows(step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, altitude_m=
 
     Returns
     -------
-    list of :class:`tetherlib.studies.paper.TableRow`
+    list of :class:`studies.paper.TableRow`
         In Table 1's order, each with ``.configuration`` (paper values), ``.lp0``,
         ``.tension``, ``.result`` (the map), ``.ad`` and ``.pfd``.
     """

@@ -45,10 +45,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special, stats
 
-from .._validation import check_array, check_number, check_whole
-from ..core.constants import INITIAL_LENGTH
-from ..core.stepper import FAILED, FULL
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deploy_attitudes
+from tetherlib._validation import check_array, check_number, check_whole
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.stepper import FAILED, FULL
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deploy_attitudes
 
 DISTRIBUTIONS = ("gaussian", "uniform", "isotropic")
 """The attitude distributions :func:`monte_carlo` samples."""

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.stepper import FULL, STOPPED
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, DeploymentMap, deployment_map
-from ..parameters import orbital_rate
-from ..trajectory import Trajectory, trajectory
+from tetherlib.core.stepper import FULL, STOPPED
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, DeploymentMap, deployment_map
+from tetherlib.parameters import orbital_rate
+from tetherlib.trajectory import Trajectory, trajectory
 from .paper import TABLE_1, Configuration
 
 

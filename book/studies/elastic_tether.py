@@ -44,11 +44,11 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from .. import cache as disk_cache
-from .._validation import check_number, check_positive, check_whole
-from ..core.constants import INITIAL_LENGTH
-from ..core.equations import cartesian_from_spherical
-from ..core.stepper import FULL, STOPPED
+from tetherlib import cache as disk_cache
+from tetherlib._validation import check_number, check_positive, check_whole
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.equations import cartesian_from_spherical
+from tetherlib.core.stepper import FULL, STOPPED
 
 CREATE_AT = 1.5
 """A node is created when the exit segment holds this many segment lengths of tether (1 + β)."""
@@ -77,7 +77,7 @@ def line_properties(diameter_m, modulus_pa=LINE_MODULUS_PA, density_kgpm3=LINE_D
 
 def nondimensional_line(diameter_m, altitude_m, length_m, mass_kg):
     """(μ = ρL_f/m̄, κ = EA/(m̄ L_f Ω²)) of the stated line on a mission."""
-    from ..parameters import orbital_rate
+    from tetherlib.parameters import orbital_rate
 
     stiffness_n, density = line_properties(diameter_m)
     omega = orbital_rate(altitude_m)
@@ -342,7 +342,7 @@ def _create_node(y, n, masses, seg, strain, tether_mass):
 def straight_final_length(lp0, tension, pitch_deg, roll_deg, *, tether_mass, mass_fraction=0.5, drag=0.0,
                           rtol=1e-10, atol=1e-12):
     """The straight massive tether's final length at one IP (the library's model), for comparisons."""
-    from ..trajectory import trajectory
+    from tetherlib.trajectory import trajectory
 
     run = trajectory(lp0, tension, pitch_deg, roll_deg, rtol, atol, drag=drag, tether_mass_ratio=tether_mass,
                      mass_fraction=mass_fraction)
@@ -413,8 +413,8 @@ def elastic_map(lp0, tension, step_deg, *, tether_mass, stiffness, segments, mas
     Returns a dict of grids (rows θ₀, columns φ₀): ``final_length``, ``outcome``, ``arrival_speed``,
     ``peak_tension``.
     """
-    from ..core.grid import reduce_grid
-    from ..maps import attitude_grid
+    from tetherlib.core.grid import reduce_grid
+    from tetherlib.maps import attitude_grid
 
     angles = attitude_grid(step_deg)
     key = disk_cache.cache_key("elastic_map", lp0=float(lp0), tension=float(tension), step_deg=float(step_deg),

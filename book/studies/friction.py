@@ -41,11 +41,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import check_array, check_number, check_positive
-from ..core.constants import INITIAL_LENGTH
-from ..core.equations import jacobi_integral
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from ..parameters import orbital_rate, to_nondimensional, to_nondimensional_drag
+from tetherlib._validation import check_array, check_number, check_positive
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.equations import jacobi_integral
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from tetherlib.parameters import orbital_rate, to_nondimensional, to_nondimensional_drag
 
 
 def _series_or(x, series, direct, threshold=0.05):
@@ -239,7 +239,7 @@ class DragRow:
 
     Attributes
     ----------
-    configuration : tetherlib.studies.paper.Configuration
+    configuration : studies.paper.Configuration
         The configuration (its T₀ is the constant part of the friction).
     lp0, tension : float
         (L̃′₀, T̃₀), Eq. (7).
@@ -278,8 +278,8 @@ def configurations_with_drag(configurations, crossover_speed_mps=5.0, step_deg=5
 
     Parameters
     ----------
-    configurations : sequence of tetherlib.studies.paper.Configuration
-        E.g. :data:`tetherlib.studies.paper.TABLE_1`.
+    configurations : sequence of studies.paper.Configuration
+        E.g. :data:`studies.paper.TABLE_1`.
     crossover_speed_mps : float
         v*, m/s (> 0): the speed at which the speed-dependent friction equals T₀.
     step_deg, rtol, atol : float

@@ -29,12 +29,12 @@ import os
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from .. import cache as disk_cache
-from ..core.constants import INITIAL_LENGTH
-from ..core.stepper import FULL, STOPPED
-from ..maps import check_gravity, check_pair, deploy_attitudes, deployment_map
-from ..parameters import effective_mass
-from ..parameters import length_ratio as length_ratio_of  # ε = L_f/(R_e + h)
+from tetherlib import cache as disk_cache
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.stepper import FULL, STOPPED
+from tetherlib.maps import check_gravity, check_pair, deploy_attitudes, deployment_map
+from tetherlib.parameters import effective_mass
+from tetherlib.parameters import length_ratio as length_ratio_of  # ε = L_f/(R_e + h)
 from .settings import log_bisect, scan_threshold
 
 CHECKPOINT = 0.05
@@ -154,7 +154,7 @@ def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fractio
     length_ratio, mass_fraction : float
         ε = L_f/(R_e + h) in (0, 0.5) and m_A/(m_A + m_B) in (0, 1).
     force : {"compiled", "python"}
-        The tether force as a compiled C function (:mod:`tetherlib.studies.rebound_force`, fast) or as a
+        The tether force as a compiled C function (:mod:`studies.rebound_force`, fast) or as a
         Python callback (the same arithmetic, about 10× slower: kept to check the compiled one).
 
     Returns
@@ -243,7 +243,7 @@ def _deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, *, i
             continue
         full = brentq(lambda t: excess(state_at(left_time, left_bodies, t)), left_time, full_end, xtol=xtol)
         return 1.0, FULL, full
-    from ..core.stepper import FAILED
+    from tetherlib.core.stepper import FAILED
 
     return math.nan, FAILED, max_time
 
@@ -304,8 +304,8 @@ def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True)
     The φ₀ → −φ₀ mirror holds in full gravity; θ₀ = −90° ≡ +90° only for equal bodies.
     Cached on disk (:mod:`tetherlib.cache`).  Returns (final_length, outcome), each of the grid's shape.
     """
-    from ..core.grid import reduce_grid
-    from ..maps import attitude_grid, fold_holds
+    from tetherlib.core.grid import reduce_grid
+    from tetherlib.maps import attitude_grid, fold_holds
 
     angles = attitude_grid(step_deg)
     key = disk_cache.cache_key("rebound_map", lp0=float(lp0), tension=float(tension), step_deg=float(step_deg),
@@ -371,7 +371,7 @@ def paper_body_masses(mass_kg, total_kg=None):
 
     m_A m_B/M = m̄ and m_A + m_B = M give m = M/2 ∓ √(M²/4 − m̄ M).
     """
-    from ..core.constants import TOTAL_MASS_PAPER_KG
+    from tetherlib.core.constants import TOTAL_MASS_PAPER_KG
 
     total = TOTAL_MASS_PAPER_KG if total_kg is None else float(total_kg)
     root = math.sqrt(max(total * total / 4.0 - mass_kg * total, 0.0))
@@ -556,7 +556,7 @@ def _first_order_run(lp0, tension, pitch_deg, roll_deg, coefficient, initial_len
     """Final length of the linear model plus ``coefficient`` × the P₂ term, by scipy's ``solve_ivp``."""
     from scipy.integrate import solve_ivp
 
-    from ..core.equations import first_order_gravity, rhs_cartesian
+    from tetherlib.core.equations import first_order_gravity, rhs_cartesian
 
     def rhs(_, y):
         state = tuple(y)
@@ -609,8 +609,8 @@ def first_order_comparison(lp0, tension, fraction, step_deg, lengths_m, altitude
         IPs that stop in both the paper's model and REBOUND, ``ad_measured`` and ``ad_predicted`` (n,)
         in pp, ``weight`` (n_ips,).
     """
-    from ..core.grid import reduce_grid
-    from ..maps import attitude_grid
+    from tetherlib.core.grid import reduce_grid
+    from tetherlib.maps import attitude_grid
 
     lengths_m = np.atleast_1d(np.asarray(lengths_m, dtype=float))
     key = disk_cache.cache_key("gravity_first_order", lp0=float(lp0), tension=float(tension),

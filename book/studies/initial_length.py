@@ -8,10 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_array, check_tolerances
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
+from tetherlib._validation import check_array, check_tolerances
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
 from .paper import SECTION_IV_LENGTH_M
-from .settings import _check_configurations
+from .settings import check_configurations
 from .stored import cached_study
 
 PAPER_INITIAL_LENGTH_M = 1e-5
@@ -106,7 +106,7 @@ def initial_length_study(lp0, tension, initial_lengths=None, step_deg=5.0, rtol=
     -------
     InitialLengthStudy
     """
-    lp0, tension = _check_configurations(lp0, tension)
+    lp0, tension = check_configurations(lp0, tension)
     if initial_lengths is None:
         initial_lengths = initial_length_values()
     lengths = check_array("initial_lengths", initial_lengths, 0.0, 1.0, low_open=True, high_open=True)

@@ -29,11 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_array, check_attitude, check_number, check_positive, check_tolerances, check_whole
-from ..core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
-from ..core.stepper import FAILED, FULL, STOPPED
-from ..full_deployment import full_deployment_speed
-from ..parameters import orbital_rate, to_nondimensional
+from tetherlib._validation import check_array, check_attitude, check_number, check_positive, check_tolerances, check_whole
+from tetherlib.core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH
+from tetherlib.core.stepper import FAILED, FULL, STOPPED
+from tetherlib.full_deployment import full_deployment_speed
+from tetherlib.parameters import orbital_rate, to_nondimensional
 
 PAPER_RANGES = dict(altitude_m=(300e3, 1200e3), length_m=(100.0, 10_000.0), tension_N=(0.050, 0.200),
                     mass_kg=(10.0, 17.5), speed_mps=(3.0, 6.0))

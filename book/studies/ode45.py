@@ -2,7 +2,7 @@
 
 An independent second integrator, with the options that matter for the average deployment:
 tolerances, time span, and which point is recorded as the final length (the located event, the
-last step, or the last ``Refine`` output).  Used by :mod:`tetherlib.studies.ad_offset`.
+last step, or the last ``Refine`` output).  Used by :mod:`studies.ad_offset`.
 """
 
 import math
@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .._validation import check_positive, check_tolerances, check_whole
-from ..core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
-from ..core.grid import reduce_grid
-from ..core.stepper import FULL, STOPPED
-from ..maps import attitude_grid
-from ..parameters import orbital_rate
+from tetherlib._validation import check_positive, check_tolerances, check_whole
+from tetherlib.core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
+from tetherlib.core.grid import reduce_grid
+from tetherlib.core.stepper import FULL, STOPPED
+from tetherlib.maps import attitude_grid
+from tetherlib.parameters import orbital_rate
 
 _ODE45_A = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                      [1 / 5, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -280,7 +280,7 @@ def ode45_map(configuration, step_deg=5.0, rtol=1e-3, atol=1e-6, *, final_time_s
 
     Parameters
     ----------
-    configuration : tetherlib.studies.paper.Configuration
+    configuration : studies.paper.Configuration
         h, L_f, T₀, m̄, L̇₀.
     step_deg : float
         IP grid step (a divisor of 90).

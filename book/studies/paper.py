@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
-from ..parameters import to_nondimensional
-from ..sweeps import log_values, sweep
+from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
+from tetherlib.parameters import to_nondimensional
+from tetherlib.sweeps import log_values, sweep
 
 SECTION_IV_ALTITUDE_M = 1200e3
 """Section IV mission: h = 1200 km."""

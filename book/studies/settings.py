@@ -6,8 +6,8 @@ tolerances of the book's ladder are named here once.
 
 import math
 
-from .._validation import check_array, check_number
-from ..maps import (
+from tetherlib._validation import check_array, check_number
+from tetherlib.maps import (
     FORMULATIONS,
 )
 
@@ -36,12 +36,13 @@ TRANSITION_POINTS = ((0.2, 0.1), (1.1, 0.8), (2.0, 2.0), (10.0, 50.0))
 from its low-left to its high-right end."""
 
 
-def _check_positive_finite(name, value):
+def check_positive_finite(name, value):
     """A finite number > 0 (one-line ValueError otherwise)."""
     return check_number(name, value, 0.0, math.inf, low_open=True, high_open=True)
 
 
-def _check_formulations(formulations):
+def check_formulations(formulations):
+    """A non-empty tuple of :data:`tetherlib.maps.FORMULATIONS` names (one name alone is a tuple of one)."""
     if isinstance(formulations, str):
         formulations = (formulations,)
     formulations = tuple(formulations)
@@ -51,7 +52,8 @@ def _check_formulations(formulations):
     return formulations
 
 
-def _check_configurations(lp0, tension):
+def check_configurations(lp0, tension):
+    """``lp0`` (finite, > 0) and ``tension`` (finite, >= 0) as float arrays of the same length."""
     lp0 = check_array("lp0", lp0, 0.0, math.inf, low_open=True, high_open=True)
     tension = check_array("tension", tension, 0.0, math.inf, high_open=True)
     if lp0.size != tension.size:

@@ -14,13 +14,13 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from .. import cache as disk_cache
-from .._validation import check_array, check_attitude, check_number, check_step_deg, check_tolerances, check_whole
-from ..core.constants import INITIAL_LENGTH
-from ..core.equations import cartesian_from_spherical, rhs_cartesian
-from ..core.grid import reduce_grid
-from ..core.stepper import FULL
-from ..maps import (
+from tetherlib import cache as disk_cache
+from tetherlib._validation import check_array, check_attitude, check_number, check_step_deg, check_tolerances, check_whole
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.equations import cartesian_from_spherical, rhs_cartesian
+from tetherlib.core.grid import reduce_grid
+from tetherlib.core.stepper import FULL
+from tetherlib.maps import (
     DEFAULT_ATOL,
     DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
@@ -31,11 +31,12 @@ from ..maps import (
     deployment_map,
     integrate_reduced,
 )
-from ..trajectory import trajectory
-from .settings import TIGHTEST_ATOL, TIGHTEST_RTOL, _check_configurations, _check_positive_finite
+from tetherlib.trajectory import trajectory
+from .settings import TIGHTEST_ATOL, TIGHTEST_RTOL, check_configurations, check_positive_finite
 
 
-def _check_samples(samples):
+def check_samples(samples):
+    """The number of samples per step of the sampled stop detector: a whole number in [1, 10000]."""
     return check_whole("samples", samples, 1, 10_000)
 
 
@@ -83,7 +84,7 @@ def sampled_stop_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT
     lp0, tension = check_pair(lp0, tension)
     rtol, atol, initial_length, _, _, _ = check_options(rtol, atol, initial_length, DEFAULT_MAX_STEPS, 0.0,
                                                          formulation)
-    samples = _check_samples(samples)
+    samples = check_samples(samples)
     angles, final, outcome, steps = _sampled_maps(np.array([lp0]), np.array([tension]), check_step_deg(step_deg),
                                                   rtol, atol, samples, formulation, initial_length)
     return DeploymentMap(lp0=lp0, tension=tension, drag=0.0, pitch_deg=angles, roll_deg=angles,
@@ -109,7 +110,7 @@ def sampled_stop_trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL
     tetherlib.Trajectory
     """
     return trajectory(lp0, tension, pitch_deg, roll_deg, rtol, atol, initial_length=initial_length,
-                      formulation=formulation, event_checks=_check_samples(samples))
+                      formulation=formulation, event_checks=check_samples(samples))
 
 
 @dataclass(frozen=True)
@@ -202,9 +203,9 @@ def sampled_stop_study(lp0, tension, rtol, atol, samples=(1, 4), step_deg=5.0, f
     -------
     SampledStopStudy
     """
-    lp0, tension = _check_configurations(lp0, tension)
+    lp0, tension = check_configurations(lp0, tension)
     rtol, atol, _, _, _, _ = check_options(rtol, atol, INITIAL_LENGTH, DEFAULT_MAX_STEPS, 0.0, formulation)
-    samples = np.array([_check_samples(s) for s in np.atleast_1d(np.asarray(samples, dtype=object)).tolist()],
+    samples = np.array([check_samples(s) for s in np.atleast_1d(np.asarray(samples, dtype=object)).tolist()],
                        dtype=np.int64)
     step_deg = check_step_deg(step_deg)
     reference_rtol, reference_atol = check_tolerances(reference_rtol, reference_atol)
@@ -362,9 +363,9 @@ def stop_window(lp0, tension, pitch_deg, roll_deg, end_time=6.0, samples=4001, m
     """
     lp0, tension = check_pair(lp0, tension)
     pitch_deg, roll_deg = check_attitude(pitch_deg, roll_deg)
-    end_time = _check_positive_finite("end_time", end_time)
+    end_time = check_positive_finite("end_time", end_time)
     samples = check_whole("samples", samples, 10, 10**7)
-    max_step = _check_positive_finite("max_step", max_step)
+    max_step = check_positive_finite("max_step", max_step)
     initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
     state = cartesian_from_spherical((initial_length, lp0, math.radians(pitch_deg), 0.0,
                                       math.radians(roll_deg), 0.0))
@@ -437,7 +438,7 @@ def sampled_stop_grid(lp0_values, tension_values, rtol, atol, samples=1, step_de
     Parameters
     ----------
     lp0_values, tension_values : array_like
-        Grid axes (e.g. :data:`tetherlib.studies.paper.GRID_LP0`, :data:`~tetherlib.studies.paper.GRID_TENSION`).
+        Grid axes (e.g. :data:`studies.paper.GRID_LP0`, :data:`~studies.paper.GRID_TENSION`).
     rtol, atol : float
         Integrator tolerances.
     samples : int
@@ -455,7 +456,7 @@ def sampled_stop_grid(lp0_values, tension_values, rtol, atol, samples=1, step_de
     lp0_values = check_array("lp0_values", lp0_values, 0.0, math.inf, low_open=True, high_open=True)
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
     rtol, atol, _, _, _, _ = check_options(rtol, atol, INITIAL_LENGTH, DEFAULT_MAX_STEPS, 0.0, formulation)
-    samples = _check_samples(samples)
+    samples = check_samples(samples)
     step_deg = check_step_deg(step_deg)
     count = attitude_grid(step_deg).size ** 2
     key = disk_cache.cache_key("sampled_stop_grid", lp0=lp0_values, tension=tension_values, rtol=rtol, atol=atol,
@@ -533,8 +534,8 @@ def closest_approach(lp0, tension, pitch_deg, roll_deg, end_time=100.0, max_step
     """
     lp0, tension = check_pair(lp0, tension)
     pitch_deg, roll_deg = check_attitude(pitch_deg, roll_deg)
-    end_time = _check_positive_finite("end_time", end_time)
-    max_step = _check_positive_finite("max_step", max_step)
+    end_time = check_positive_finite("end_time", end_time)
+    max_step = check_positive_finite("max_step", max_step)
     initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
     state = cartesian_from_spherical((initial_length, lp0, math.radians(pitch_deg), 0.0,
                                       math.radians(roll_deg), 0.0))

@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 
-from .. import cache as disk_cache
+from tetherlib import cache as disk_cache
 
 _PLAIN = {"float": float, "int": int, "str": str, "bool": bool}
 

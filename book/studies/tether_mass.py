@@ -2,7 +2,7 @@
 
 The straight massive tether is the library's (``tether_mass_ratio`` μ = ρL_f/m̄,
 :func:`tetherlib.core.equations.rhs_massive`); the independent check is the elastic lumped-mass
-tether of :mod:`tetherlib.studies.elastic_tether`.  Everything here is a generator of the chapter's
+tether of :mod:`studies.elastic_tether`.  Everything here is a generator of the chapter's
 numbers; the chapter only calls and shows.
 
 Bodies: the paper gives m̄ and M = 70 kg; for unequal bodies the heavier one is taken as the
@@ -13,11 +13,11 @@ import math
 
 import numpy as np
 
-from .. import cache as disk_cache
-from ..core.constants import INITIAL_LENGTH
-from ..core.grid import reduce_grid
-from ..core.stepper import FULL
-from ..maps import attitude_grid, deployment_map, integrate_reduced
+from tetherlib import cache as disk_cache
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.grid import reduce_grid
+from tetherlib.core.stepper import FULL
+from tetherlib.maps import attitude_grid, deployment_map, integrate_reduced
 from . import elastic_tether
 from .full_physics import PAPER_ALTITUDE_M, PAPER_LENGTH_M, paper_body_masses, paper_missions
 from .settings import least_passing, scan_threshold
@@ -187,7 +187,7 @@ def convergence(mission, ips, segment_ladder, stiffness_ladder, tether_mass_rati
 def impact(mission, diameter_m, pitch_deg=0.0, roll_deg=0.0, segments=8, window=0.4, samples=800):
     """The end stop of one fully deploying IP with the stated line: tension and separation after it; cached.
 
-    Returns the :func:`~tetherlib.studies.elastic_tether.deploy_elastic` result plus ``law`` (L̃′_arrival
+    Returns the :func:`~studies.elastic_tether.deploy_elastic` result plus ``law`` (L̃′_arrival
     √(κ m̄), m̄ = 1), ``restitution`` (rebound speed over arrival speed, from the separation when the
     tether first goes slack), the line's ``tether_mass`` and ``stiffness``.
     """
@@ -226,13 +226,13 @@ def peak_tension_map(mission, diameter_m, step_deg, segments=8):
 
 def tension_unit_n(mission):
     """N per unit of nondimensional tension on the mission: m̄ L_f Ω²."""
-    from ..parameters import orbital_rate
+    from tetherlib.parameters import orbital_rate
 
     return mission["mass_kg"] * PAPER_LENGTH_M * orbital_rate(PAPER_ALTITUDE_M) ** 2
 
 
 def speed_unit_mps():
     """m/s per unit of nondimensional speed on the paper's missions: Ω L_f."""
-    from ..parameters import orbital_rate
+    from tetherlib.parameters import orbital_rate
 
     return orbital_rate(PAPER_ALTITUDE_M) * PAPER_LENGTH_M

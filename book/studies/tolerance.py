@@ -11,15 +11,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_array, check_number, check_step_deg, check_tolerances, check_whole
-from ..core.constants import INITIAL_LENGTH
-from ..core.stepper import FULL
-from ..maps import (
+from tetherlib._validation import check_array, check_number, check_step_deg, check_tolerances, check_whole
+from tetherlib.core.constants import INITIAL_LENGTH
+from tetherlib.core.stepper import FULL
+from tetherlib.maps import (
     FORMULATIONS,
     deployment_map,
 )
-from .settings import ODE45_RTOL, TIGHTEST_ATOL, TIGHTEST_RTOL, _check_configurations, _check_formulations
-from .stop_detection import _check_samples, sampled_stop_map
+from .settings import ODE45_RTOL, TIGHTEST_ATOL, TIGHTEST_RTOL, check_configurations, check_formulations
+from .stop_detection import check_samples, sampled_stop_map
 from .stored import cached_study
 
 
@@ -179,7 +179,7 @@ def tolerance_study(lp0, tension, rtol=None, atol=None, step_deg=5.0, formulatio
     -------
     ToleranceStudy
     """
-    lp0, tension = _check_configurations(lp0, tension)
+    lp0, tension = check_configurations(lp0, tension)
     if rtol is None and atol is None:
         rtol, atol = tolerance_ladder()
     elif rtol is None or atol is None:
@@ -189,12 +189,12 @@ def tolerance_study(lp0, tension, rtol=None, atol=None, step_deg=5.0, formulatio
     if rtol.size != atol.size or rtol.size < 2:
         raise ValueError(f"rtol and atol must have the same length >= 2, got {rtol.size} and {atol.size}")
     step_deg = check_step_deg(step_deg)
-    formulations = _check_formulations(formulations)
+    formulations = check_formulations(formulations)
     if samples is None:
         def one_map(a, b, r, t, formulation):
             return deployment_map(a, b, step_deg, r, t, initial_length=initial_length, formulation=formulation)
     else:
-        samples = _check_samples(samples)
+        samples = check_samples(samples)
 
         def one_map(a, b, r, t, formulation):
             return sampled_stop_map(a, b, step_deg, r, t, samples, formulation, initial_length)
@@ -284,7 +284,7 @@ class GridToleranceStudy:
         -------
         ad, pfd : ndarray of int, shape (n_setting,)
         """
-        from ..plotting import deployment_shade, pfd_shade
+        from tetherlib.plotting import deployment_shade, pfd_shade
 
         ad = deployment_shade(self.average_deployment, self.full_deployment >= 100.0)
         pfd = pfd_shade(self.full_deployment)
@@ -297,7 +297,7 @@ def grid_tolerance_study(lp0_values, tension_values, settings, step_deg=5.0, pro
     Parameters
     ----------
     lp0_values, tension_values : array_like
-        Grid axes (e.g. :data:`tetherlib.studies.paper.GRID_LP0`, :data:`~tetherlib.studies.paper.GRID_TENSION`).
+        Grid axes (e.g. :data:`studies.paper.GRID_LP0`, :data:`~studies.paper.GRID_TENSION`).
     settings : sequence of (rtol, atol, formulation)
         At least two; the last is the reference.
     step_deg : float
@@ -309,7 +309,7 @@ def grid_tolerance_study(lp0_values, tension_values, settings, step_deg=5.0, pro
     -------
     GridToleranceStudy
     """
-    from ..sweeps import sweep
+    from tetherlib.sweeps import sweep
 
     settings = list(settings)
     if len(settings) < 2:
@@ -321,7 +321,7 @@ def grid_tolerance_study(lp0_values, tension_values, settings, step_deg=5.0, pro
         except (TypeError, ValueError):
             raise ValueError(f"each setting must be (rtol, atol, formulation), got {entry!r}") from None
         r, a = check_tolerances(r, a)
-        checked.append((r, a, _check_formulations(form)[0]))
+        checked.append((r, a, check_formulations(form)[0]))
     step_deg = check_step_deg(step_deg)
     sweeps = [sweep(lp0_values, tension_values, step_deg, r, a, formulation=form, progress=progress)
               for r, a, form in checked]

@@ -30,12 +30,22 @@ class CudaUnavailable(ValueError):
     """``engine="cuda"`` was asked for where no CUDA GPU (nor the simulator) is usable."""
 
 
+NEEDS_NUMBA_CUDA = "engine='cuda' needs the package numba-cuda: pip install 'tetherlib[cuda]'"
+
+
 def _numba_cuda():
-    """``numba.cuda`` (compiling needs no GPU; launching does, see :func:`check_cuda`)."""
+    """``numba.cuda`` from the package numba-cuda (compiling needs no GPU; launching does, see :func:`check_cuda`).
+
+    Without numba-cuda, numba's own deprecated CUDA target would answer ``from numba import cuda``; the
+    engine is not built for it, so that is :class:`CudaUnavailable` too, before anything imports it."""
+    import importlib.util
+
+    if importlib.util.find_spec("numba_cuda") is None:
+        raise CudaUnavailable(NEEDS_NUMBA_CUDA)
     try:
         from numba import cuda
     except ImportError as error:  # pragma: no cover - numba-cuda is in requirements.txt
-        raise CudaUnavailable(f"engine='cuda' needs the package numba-cuda ({error})") from None
+        raise CudaUnavailable(f"{NEEDS_NUMBA_CUDA} ({error})") from None
     return cuda
 
 
