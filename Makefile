@@ -25,10 +25,10 @@ $(STAMP): requirements.txt pyproject.toml
 
 venv: $(STAMP)
 
-## tetherlib's own bytecode, for the same reason (an editable install is not compiled); next to nothing when it
-## is up to date. A file that does not compile is left to the import, which says why.
+## tetherlib's own bytecode and the book's studies' (book/studies), for the same reason (an editable install is
+## not compiled); next to nothing when it is up to date. A file that does not compile is left to the import.
 bytecode: $(STAMP)
-	@$(PY) -m compileall -q tetherlib >/dev/null || true
+	@$(PY) -m compileall -q tetherlib book/studies >/dev/null || true
 
 ## Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).
 browser-deps:
@@ -73,7 +73,7 @@ bench: $(STAMP) bytecode
 ## numba's compiled kernels cached next to their sources; deleting them only frees disk space (the cache is keyed on
 ## the kernels' sources: docs/caching.md).
 clean-numba-cache:
-	find tetherlib -name '*.nbi' -delete -o -name '*.nbc' -delete
+	find tetherlib book/studies -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 ## The built book, its staging folder, the sweep cache and numba's cache.
 clean: clean-numba-cache

@@ -240,7 +240,7 @@ def _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, checks, dip, rate_new, exce
     may dip below 0 there and recover (its minimum is then found by golden-section search).
     ``checks = n ≥ 1``: a stop is seen only between n equally spaced samples of the step; 1 compares
     the sign at the step ends only, as MATLAB's ``ode45`` does, and steps over such a dip.  For studies
-    of such detectors (:mod:`tetherlib.studies.tolerance`, `…stop_detection`, `…attitude_step` and
+    of such detectors (the book's `studies.tolerance`, `…stop_detection`, `…attitude_step` and
     `…initial_length`); the library itself searches every step.
     """
     q = (_dense_coefficients(h, k1, k3, k4, k5, k6, k7, P1[0], P3[0], P4[0], P5[0], P6[0], P7[0]),
