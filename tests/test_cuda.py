@@ -54,10 +54,9 @@ CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 
 def _one_thread_per_block_on_the_simulator(monkeypatch):
     """On the simulator, blocks of one thread, and a 50 ms thread switch interval.
 
-    Its block manager runs each thread of a block as a Python thread and polls them in a busy loop: with
-    32 or 128 threads a 45° map took 12 to 33 s against 0.6 s with one, and the benchmark's check
-    (:func:`test_sim_bench_gpu_checks_run`) 77–160 s in blocks of 5 against 3.5–5 s in blocks of 2 (on this
-    2-core machine; the 50 ms interval, against Python's 5 ms, helps at times: 3.9 s in one run of 5).
+    Its block manager runs each thread of a block as a Python thread and polls them in a busy loop, which
+    starves the working ones: blocks of one thread (two in the benchmark's check,
+    :func:`test_sim_bench_gpu_checks_run`) and a longer switch interval keep it fast.
     :func:`test_sim_threads_past_the_last_trajectory_write_nothing` launches blocks of 2, so that the
     kernel's bounds check (threads past the last trajectory) runs too."""
     if not SIMULATOR:

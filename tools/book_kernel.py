@@ -1,7 +1,7 @@
 """The chapters' Jupyter kernel in the book's build: ipykernel's launcher, with one import deferred.
 
 myst-nb's ``glue`` imports nbformat, nbformat jsonschema, and jsonschema ``rfc3987_syntax``, which builds
-an Earley parser of RFC 3987 when it is imported: about 3 s of CPU in every chapter's kernel, for a format
+an Earley parser of RFC 3987 when it is imported: seconds of CPU in every chapter's kernel, for a format
 check (``iri``) no chapter makes.  Here ``rfc3987_syntax`` is a stand-in that imports the real module the
 first time anything of it is used, so the check, when something makes it, is the same.
 

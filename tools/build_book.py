@@ -65,9 +65,8 @@ EXPECTED_SECONDS = {
     "book/a2_convergence_details": 20, "book/a3_gravity_thresholds": 8, "book/05_explorer": 7,
     "book/a4_design_cli": 7, "book/figure_index": 4,
 }
-"""Seconds each chapter takes in a clean-clone build (empty caches, 2 side by side: issue 15's run, A2 and A3
-as they take once 07 and 11 have run): the order of a build with no recorded timings, and the least any
-chapter is expected to take.  A chapter not listed counts as :data:`UNKNOWN_SECONDS`."""
+"""Seconds each chapter is expected to take in a clean-clone build (empty caches, two side by side; A2 and A3
+after 07 and 11): the order of a build with no recorded timings, and the least any chapter is expected to take.  A chapter not listed counts as :data:`UNKNOWN_SECONDS`."""
 UNKNOWN_SECONDS = 10.0
 AFTER = {
     "book/a2_convergence_details": ("book/07_convergence",),

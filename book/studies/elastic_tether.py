@@ -34,8 +34,8 @@ It is integrated by SciPy's LSODA, whose BDF branch takes over when the stiffnes
 Jacobian by compiled finite differences, :func:`_jacobian`), between node creations; Radau IIA
 (``method="Radau"``, L-stable) gives the same final lengths to ~1e-7 at several times the cost.
 Events (the stop, the next node, the full length) are found as ``solve_ivp`` finds terminal events,
-by :func:`_until_event`.  Cost (2 cores, loaded): one deployment of a paper mission at N = 8 takes
-0.1–0.5 s; the elastic maps are cached on disk.
+by :func:`_until_event`.  A deployment of a paper mission at N = 8 takes a fraction of a second, so
+the elastic maps are cached on disk.
 """
 
 import math
@@ -367,9 +367,9 @@ def _one(job):
 
 _POOL = None
 PARALLEL_FROM = 32
-"""Fewer jobs run in this process: a spawned worker costs ~2–3 s of CPU to start (imports, compiled
-kernels from the cache) against ~0.1–0.5 s per deployment at N ≤ 16, and where another process (a
-chapter beside this one) holds the other core, workers only add that cost."""
+"""Fewer jobs run in this process: a spawned worker's start (imports, compiled kernels from the cache)
+costs as much as many deployments at N ≤ 16, and where another process (a chapter beside this one)
+holds the other core, workers only add that cost."""
 
 
 def _ignore_interrupts():
@@ -408,7 +408,7 @@ def elastic_map(lp0, tension, step_deg, *, tether_mass, stiffness, segments, mas
     """:func:`deploy_elastic` over the IP grid (φ₀ mirror and θ₀ fold: both hold), cached on disk.
 
     The tolerances are looser than :func:`deploy_elastic`'s: on the paper's missions at N = 8 they move
-    no final length by more than ~3e-6 and save about half the time.
+    no final length by more than ~3e-6 and are markedly cheaper.
 
     Returns a dict of grids (rows θ₀, columns φ₀): ``final_length``, ``outcome``, ``arrival_speed``,
     ``peak_tension``.

@@ -155,7 +155,7 @@ def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fractio
         ε = L_f/(R_e + h) in (0, 0.5) and m_A/(m_A + m_B) in (0, 1).
     force : {"compiled", "python"}
         The tether force as a compiled C function (:mod:`studies.rebound_force`, fast) or as a
-        Python callback (the same arithmetic, about 10× slower: kept to check the compiled one).
+        Python callback (the same arithmetic, much slower: kept to check the compiled one).
 
     Returns
     -------

@@ -55,8 +55,8 @@ def reduce_grid(pitch_deg, roll_deg, use_symmetry=True, fold=True):
     """Distinct trajectories of the grid ``pitch_deg × roll_deg`` under the two symmetries.
 
     ``fold=False`` uses the φ₀ → −φ₀ mirror only (θ₀ = −90° is integrated as well).  The result is
-    memoised (every map of a sweep has the same grid; working it out took a tenth of a small map's
-    time), so its arrays are read-only.
+    memoised (every map of a sweep has the same grid, and working it out is a noticeable part of a
+    small map's time), so its arrays are read-only.
     """
     pitch_deg = np.ascontiguousarray(pitch_deg, dtype=float)
     roll_deg = np.ascontiguousarray(roll_deg, dtype=float)
