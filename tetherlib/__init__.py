@@ -25,6 +25,10 @@ optional extras.
 
 __version__ = "0.4.0"
 
+from ._environment import checked_numba_threads
+
+checked_numba_threads()  # before numba reads it
+
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
 from .core.stepper import FAILED, FULL, STOPPED
 from .full_deployment import full_deployment_speed, onset_speed, polar_final_length
