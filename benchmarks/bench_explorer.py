@@ -19,7 +19,7 @@ import platform
 
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.stepper import method_constants
-from tetherlib.maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL
+from tetherlib.options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL
 from tetherlib.studies.explorer import ESM
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")

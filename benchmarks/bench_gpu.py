@@ -31,7 +31,7 @@ import numpy as np
 import tetherlib
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.grid import reduce_grid
-from tetherlib.maps import DEFAULT_MAX_STEPS, model_arguments
+from tetherlib.options import DEFAULT_MAX_STEPS, Options
 
 
 def _gpu_or_reason(simulator_ok):
@@ -60,11 +60,12 @@ def kernel_rate(cuda, lp0, tension, step_deg, rtol, atol, repeats):
     inputs = [cuda.to_device(np.ascontiguousarray(a)) for a in host]
     outputs = [cuda.device_array(count), cuda.device_array(count, np.int8), cuda.device_array(count, np.int64),
                cuda.device_array(count), cuda.device_array((count, 6))]
+    model = Options(step_deg=None).kernel_model  # the paper's model, Cartesian form
     times = []
     for _ in range(repeats):
         cuda.synchronize()
         start = time.perf_counter()
-        deploy_many_cuda(*inputs, INITIAL_LENGTH, rtol, atol, DEFAULT_MAX_STEPS, *model_arguments(True), 0, *outputs)
+        deploy_many_cuda(*inputs, INITIAL_LENGTH, rtol, atol, DEFAULT_MAX_STEPS, *model, 0, *outputs)
         cuda.synchronize()
         times.append(time.perf_counter() - start)
     steps = outputs[2].copy_to_host()

@@ -12,6 +12,7 @@
   numba's lookup of the current GPU's compute capability is stubbed), in a fresh process.
 """
 
+import dataclasses
 import importlib.util
 import json
 import os
@@ -27,8 +28,9 @@ import tetherlib
 from tetherlib import cli
 from tetherlib.core import cuda as gpu
 from tetherlib.core import stepper
-from tetherlib.core.grid import reduce_grid
-from tetherlib.maps import deployment_map, integrate_reduced
+from tetherlib.integration import integrate_reduced
+from tetherlib.maps import deployment_map
+from tetherlib.options import Options
 from tetherlib.sweeps import sweep
 
 numba_cuda = pytest.importorskip("numba.cuda", reason="numba-cuda is not installed")
@@ -102,11 +104,11 @@ def test_sim_map_equals_cpu(lp0, tension, options):
 @needs_simulator
 def test_sim_sampled_event_detector_equals_cpu():
     """The ``event_checks ≥ 1`` path (``ode45``-like detectors, used by the studies) on the device."""
-    reduced = reduce_grid(tetherlib.attitude_grid(45), tetherlib.attitude_grid(45))
-    args = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), np.zeros(2), reduced, 1e-5, 1e-6, 1e-9, 100_000)
+    options = Options(initial_length=1e-5, rtol=1e-6, atol=1e-9, max_steps=100_000, step_deg=45)
+    args = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), options.reduced_grid())
     for checks in (1, 3):
-        cpu = integrate_reduced(*args, event_checks=checks)
-        cuda = integrate_reduced(*args, event_checks=checks, engine="cuda")
+        cpu = integrate_reduced(*args, options, event_checks=checks)
+        cuda = integrate_reduced(*args, dataclasses.replace(options, engine="cuda"), event_checks=checks)
         np.testing.assert_array_equal(cuda.outcome, cpu.outcome)
         assert np.max(np.abs(cuda.final_length - cpu.final_length)) <= TOLERANCE
 

@@ -19,7 +19,8 @@ import tetherlib
 from tetherlib.core import constants
 from tetherlib.core.grid import reduce_grid
 from tetherlib.core.stepper import method_constants
-from tetherlib.maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, attitude_grid, integrate_reduced
+from tetherlib.integration import integrate_reduced
+from tetherlib.options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
 from tetherlib.studies import explorer
 
 # Pairs on no grid of the book (among them the paper's (2.02, 2.87)); (0.25, 0.13) has an IP whose
@@ -99,12 +100,10 @@ def test_the_pairs_lie_on_no_grid_of_the_book():
 
 def test_the_dip_pair_needs_the_dip_search():
     """Without the search inside a step (ode45's sign test at the step ends) the map of DIP_PAIR differs."""
-    angles = attitude_grid(5.0)
-    reduced = reduce_grid(angles, angles)
-    arrays = [np.array([v]) for v in (*DIP_PAIR, 0.0)]
+    options = Options(rtol=1e-8, atol=1e-10, initial_length=constants.INITIAL_LENGTH, max_steps=100_000)
+    arrays = [np.array([v]) for v in DIP_PAIR]
     def final_length(event_checks):
-        return integrate_reduced(*arrays, reduced, constants.INITIAL_LENGTH, 1e-8, 1e-10, 100_000, True,
-                                 event_checks).final_length
+        return integrate_reduced(*arrays, options.reduced_grid(), options, event_checks).final_length
 
     searched, ends_only = final_length(0), final_length(1)
     assert np.max(np.abs(searched - ends_only)) > 0.1

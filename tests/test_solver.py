@@ -86,7 +86,7 @@ def test_symmetry_shortcut_equals_full_computation(formulation):
 def test_end_attitudes_spread_by_symmetry_are_those_of_the_grid_end_states(options):
     """The map's end attitudes (worked out per trajectory, spread by the mirror and the fold, on first read)
     equal, bit for bit, end_attitude on every IP's end state, each flipped as its symmetry says."""
-    from tetherlib.maps import end_attitude
+    from tetherlib.end_attitude import end_attitude
 
     result = tetherlib.deployment_map(1.4664, 1.0943, step_deg=10, rtol=1e-6, atol=1e-9, **options)
     end_state, reduced, angles = result._end_states

@@ -23,7 +23,8 @@ __version__ = "0.3.0"
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
 from .core.stepper import FAILED, FULL, STOPPED
 from .full_deployment import full_deployment_speed, onset_speed, polar_final_length
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, DeploymentMap, attitude_grid, deploy_attitudes, deployment_map
+from .maps import DeploymentMap, attitude_grid, deploy_attitudes, deployment_map
+from .options import DEFAULT_ATOL, DEFAULT_RTOL
 from .parameters import effective_mass, orbital_rate, to_dimensional, to_nondimensional, to_nondimensional_drag
 from .sweeps import Sweep, log_values, sweep
 from .trajectory import Trajectory, trajectory

@@ -1,4 +1,12 @@
-"""Input checks shared by the public API: one-line ``ValueError`` naming the parameter."""
+"""The validators every entry point shares: each returns the value it checked, normalised, or raises a
+one-line ``ValueError`` that names the parameter and the range it must lie in.
+
+This is the one place where inputs are checked, as ``scipy/integrate/_ivp/common.py`` (``validate_tol``,
+``validate_max_step``, ...) is for scipy's solvers.  :class:`tetherlib.options.Options` builds the options of a
+computation from them; the entry points check their own arguments (a pair (L̃′₀, T̃₀), an attitude, a range of
+a design) with them too.  A caller with names of its own (the command line's ``--rtol``) passes them as
+``name`` or rewrites the message (:func:`tetherlib.cli.option_names`).
+"""
 
 import math
 import os
@@ -8,6 +16,8 @@ from numbers import Real
 from pathlib import Path
 
 import numpy as np
+
+from .core.constants import EARTH_RADIUS_M
 
 
 def check_number(name, value, low=-math.inf, high=math.inf, low_open=False, high_open=False):
@@ -49,6 +59,42 @@ def check_array(name, values, low=-math.inf, high=math.inf, low_open=False, high
     return array
 
 
+def check_choice(name, value, choices):
+    """``value`` if it is one of the strings ``choices`` (a formulation, a gravity model, an engine)."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def check_pair(lp0, tension):
+    """The nondimensional pair of Eq. (7): L̃′₀ a finite number > 0, T̃₀ a finite number ≥ 0; as floats."""
+    lp0 = check_positive("lp0", lp0)
+    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
+    return lp0, tension
+
+
+def check_range(name, values, low=0.0, low_open=False):
+    """A (low, high) pair, low ≤ high, both in the allowed interval; a single number is (v, v)."""
+    if np.ndim(values) == 0:
+        values = (values, values)
+    try:
+        first, second = values
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {values!r}") from None
+    first = check_number(name, first, low, math.inf, low_open=low_open, high_open=True)
+    second = check_number(name, second, low, math.inf, low_open=low_open, high_open=True)
+    if first > second:
+        raise ValueError(f"{name} must have low <= high, got low {first:g} > high {second:g}")
+    return first, second
+
+
+def check_max_step(max_step, name="max_step"):
+    """The largest step in t̃: a number in (0, inf] (inf: no limit but the error control's)."""
+    if not (isinstance(max_step, (int, float)) and max_step > 0 and not math.isnan(max_step)):
+        raise ValueError(f"{name} must be a number in (0, inf], got {max_step!r}")
+    return float(max_step)
+
+
 def check_step_deg(step_deg, name="step_deg"):
     """The initial-position grid step: a divisor of 90°, i.e. 90/n for a whole n ≥ 1."""
     step_deg = check_number(name, step_deg, 0.0, 90.0, low_open=True)
@@ -64,12 +110,14 @@ def check_attitude(pitch_deg, roll_deg):
 
 
 def check_tolerances(rtol, atol):
+    """The Dormand–Prince error tolerances: rtol in [1e-13, 0.1), atol in [:data:`ATOL_MIN`, 0.1)."""
     rtol = check_number("rtol", rtol, 1e-13, 0.1, high_open=True)
     atol = check_number("atol", atol, ATOL_MIN, 0.1, high_open=True)  # the lower end: kernel_limits
     return rtol, atol
 
 
 def check_whole(name, value, low, high):
+    """A whole number (an int, not a bool or a float) in [low, high]; returned as int."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{name} must be a whole number in [{low}, {high}], got {value!r}")
     if not low <= value <= high:
@@ -85,6 +133,28 @@ def _short(values, limit=60):
 def check_initial_length(initial_length, name="initial_length"):
     """L̃(0) in [√τ, 1): its square must be a normal float (:func:`kernel_limits`)."""
     return check_number(name, initial_length, SQRT_TINY, 1.0, high_open=True)
+
+
+UNITS_M = {"m": 1.0, "km": 1e3}
+"""Metres per unit of the lengths :func:`check_altitude` and :func:`check_tether_length` accept."""
+
+
+def check_altitude(altitude, name="altitude_m", unit="m", earth_radius_m=EARTH_RADIUS_M):
+    """An orbit altitude h ≥ 0 in ``unit``, up to where (R_e + h)³ in Ω² = μ/(R_e + h)³ is a finite float
+    (:data:`RADIUS_MAX_M`)."""
+    return check_number(name, altitude, 0.0, (RADIUS_MAX_M - earth_radius_m) / UNITS_M[unit], high_open=True)
+
+
+def check_tether_length(altitude, length, name="length_m", unit="m"):
+    """A tether length L_f shorter than half the orbit radius R_e + h, both in ``unit``.
+
+    Either gravity model: Eq. (7) assumes L_f ≪ R_e + h, and at L_f ≥ R_e + h an end body would pass the
+    Earth's centre.
+    """
+    limit = 0.5 * (EARTH_RADIUS_M / UNITS_M[unit] + altitude)
+    if length >= limit:
+        raise ValueError(f"{name} must be below half the orbit radius, {limit:g} {unit}, got {length!r}")
+    return length
 
 
 def _interval(low, high, low_open, high_open):
@@ -113,6 +183,8 @@ SQRT_TINY = math.sqrt(FLOAT_TINY)
 """√(smallest normal float) ≈ 1.49e-154: the smallest L̃(0) and L̃′₀ whose squares and product are normal."""
 SQRT_MAX_SIXTH = math.sqrt(FLOAT_MAX / 6.0)
 """√(F/6) ≈ 5.47e153: a sum of six squares of numbers up to this stays finite."""
+RADIUS_MAX_M = FLOAT_MAX ** (1.0 / 3.0) / 2.0
+"""Largest orbit radius R_e + h, m, whose cube (in Ω² = μ/(R_e + h)³) is a finite float, with a factor 8 to spare."""
 GRAVITY_BOUND = 64.0
 """Bound on the gravity terms of the acceleration per unit L̃ at the release (linear: 3; exact: 55)."""
 

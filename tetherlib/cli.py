@@ -12,11 +12,26 @@ import warnings
 import numpy as np
 
 from . import __version__
-from ._validation import check_kernel_range, check_number, check_output_path, check_positive
-from .core.constants import EARTH_RADIUS_M, INITIAL_LENGTH
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, ENGINES, FORMULATIONS, GRAVITY, deployment_map
+from ._validation import (
+    check_altitude,
+    check_number,
+    check_output_path,
+    check_positive,
+    check_range,
+    check_tether_length,
+)
+from .core.constants import INITIAL_LENGTH
+from .maps import compute_map
+from .options import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    ENGINES,
+    FORMULATIONS,
+    GRAVITY,
+    TETHER_MASS_RATIO_MAX,
+    Options,
+)
 from .parameters import (
-    RADIUS_MAX_M,
     effective_mass,
     length_ratio,
     mass_fraction,
@@ -24,6 +39,7 @@ from .parameters import (
     to_nondimensional,
     to_nondimensional_drag,
 )
+from .report import format_design, format_map, format_sweep, map_report, strict_json, undefined_reasons
 
 DESCRIPTION = """\
 Predict how far a tethered satellite deploys (Mantri, Mazzoleni & Padgett).
@@ -107,154 +123,37 @@ def _add_engine_option(parser):
                         help="where to integrate: the CPU cores (default) or an NVIDIA GPU (needs numba-cuda)")
 
 
-def _map_report(result, step_deg):
-    if np.isfinite(result.final_length).any():
-        worst, best = result.worst, result.best
-    else:
-        worst = best = (math.nan, math.nan, math.nan)
-    return {
-        "lp0": result.lp0, "tension": result.tension, "drag": result.drag,
-        "average_deployment": result.average_deployment, "full_deployment": result.full_deployment,
-        "attitudes": result.count, "full": result.full_count, "stopped": result.stopped_count,
-        "failed": result.failed_count,
-        "worst_ip": {"pitch_deg": worst[0], "roll_deg": worst[1], "final_length": worst[2]},
-        "best_ip": {"pitch_deg": best[0], "roll_deg": best[1], "final_length": best[2]},
-        "duration_orbits": _spread(result.duration / (2 * math.pi)),
-        "end_libration": {"pitch_rate_max": _finite_max(np.abs(result.end_pitch_rate)),
-                          "roll_rate_max": _finite_max(np.abs(result.end_roll_rate))},
-        "step_deg": step_deg, "rtol": result.rtol, "atol": result.atol,
-        "initial_length": result.initial_length, "tether_mass_ratio": result.tether_mass_ratio,
-    }
-
-
-def _undefined_reasons(report):
-    """Why a map report's numbers may be undefined (NaN), by key: what ``--json`` puts beside its nulls."""
-    failed = f"{report['failed']} of {report['attitudes']} trajectories failed (the integrator gave up)"
-    return {"average_deployment": failed, "full_deployment": failed,
-            "pitch_deg": "every trajectory failed" if report["failed"] == report["attitudes"] else
-            "the tether ends along the orbit normal, where pitch is undefined",
-            "roll_deg": "every trajectory failed", "final_length": "every trajectory failed",
-            "min": "no trajectory reached a terminal event", "median": "no trajectory reached a terminal event",
-            "max": "no trajectory reached a terminal event",
-            "pitch_rate_max": "no finite end rate (every trajectory failed or ended along the orbit normal)",
-            "roll_rate_max": "no finite end rate (every trajectory failed)",
-            "pfd": "no deployment map was run (verify=False) or it failed",
-            "ad": "no deployment map was run (verify=False) or it failed",
-            "worst_pfd": "no deployment map was run (verify=False) or it failed",
-            "worst_ad": "no deployment map was run (verify=False) or it failed",
-            "average_deployment_range": "every pair had a failed trajectory"}
-
-
-def strict_json(value, reasons=None):
-    """A copy of ``value`` that strict JSON parsers accept: every NaN or ±inf becomes ``null`` and a key
-    ``<key>_reason`` beside it says why (``reasons[key]``, else what the number was)."""
-    reasons = reasons or {}
-
-    def bad(item):
-        return isinstance(item, float) and not math.isfinite(item)
-
-    if isinstance(value, dict):
-        out = {}
-        for key, item in value.items():
-            item = _plain(item)
-            out[key] = None if bad(item) else strict_json(item, reasons)
-            if bad(item) or (isinstance(item, (list, tuple)) and any(bad(_plain(v)) for v in item)):
-                out[f"{key}_reason"] = reasons.get(key, f"not a finite number ({item!r})" if bad(item)
-                                                   else "an entry is not a finite number")
-        return out
-    if isinstance(value, (list, tuple)):
-        return [None if bad(_plain(item)) else strict_json(_plain(item), reasons) for item in value]
-    return value
-
-
-def _plain(item):
-    if isinstance(item, np.generic):
-        return item.item()
-    return item
-
-
-def _format(value, spec, undefined="undefined"):
-    return undefined if not math.isfinite(value) else format(value, spec)
-
-
-def _finite_max(values):
-    finite = values[np.isfinite(values)]
-    return float(finite.max()) if finite.size else math.nan
-
-
-def _spread(values):
-    """min / median / max of the finite entries (time to the terminal event over the IPs)."""
-    finite = values[np.isfinite(values)]
-    if not finite.size:
-        return {"min": math.nan, "median": math.nan, "max": math.nan}
-    return {"min": float(finite.min()), "median": float(np.median(finite)), "max": float(finite.max())}
-
-
-def _print_report(report):
-    print(f"nondimensional speed  L'0 = {report['lp0']:.6g}")
-    print(f"nondimensional tension T0 = {report['tension']:.6g}" +
-          (f"   (quadratic friction k = {report['drag']:.6g})" if report["drag"] else ""))
-    gravity = report.get("gravity", {})
-    if gravity.get("model") == "exact":
-        print(f"exact gravity: length ratio L_f/(R_e + h) = {gravity['length_ratio']:.6g}, "
-              f"mass fraction m_A/(m_A + m_B) = {gravity['mass_fraction']:.6g}")
-    if report.get("tether_mass_ratio"):
-        print(f"tether mass / effective mass  mu = {report['tether_mass_ratio']:.6g}")
-    failed = f" ({report['failed']} of {report['attitudes']} trajectories failed)" if report["failed"] else ""
-    average = report["average_deployment"]
-    print(f"average deployment     AD = {_format(average, '.2f')}" + (" % of the tether length" if
-                                                                     math.isfinite(average) else failed))
-    print(f"full deployment       PFD = {_format(report['full_deployment'], '.2f')}"
-          + (" % of initial attitudes" if math.isfinite(report["full_deployment"]) else "")
-          + f" ({report['full']} of {report['attitudes']}; {report['failed']} failed)")
-    for label, key in (("worst", "worst_ip"), ("best", "best_ip")):
-        ip = report[key]
-        if not math.isfinite(ip["final_length"]):
-            print(f"{label:>5} attitude: undefined (every trajectory failed)")
-            continue
-        print(f"{label:>5} attitude: pitch {ip['pitch_deg']:+.1f} deg, roll {ip['roll_deg']:+.1f} deg "
-              f"-> {100 * ip['final_length']:.2f} % deployed")
-    spread = report["duration_orbits"]
-    if not math.isfinite(spread["min"]):
-        print("time to stop or full length: undefined (no trajectory reached a terminal event)")
-        return
-    line = f"time to stop or full length: {spread['min']:.3f} to {spread['max']:.3f} orbits"
-    if "duration_min" in report:
-        line += f" ({report['duration_min']['min']:.1f} to {report['duration_min']['max']:.1f} min)"
-    print(line)
+def _options(args, **model):
+    """The :class:`~tetherlib.options.Options` of a command: its solver options (``--step-deg``, ``--rtol``, ...)
+    and ``model`` (drag, gravity, tether mass).  A bad value names the library's parameter; :func:`main` turns
+    that into the option (:func:`option_names`)."""
+    return Options(step_deg=args.step_deg, rtol=args.rtol, atol=args.atol, initial_length=args.initial_length,
+                   formulation=args.formulation, engine=args.engine, **model)
 
 
 def _run_map(args):
-    result = deployment_map(args.lp0, args.tension, args.step_deg, args.rtol, args.atol,
-                            drag=args.drag, initial_length=args.initial_length, formulation=args.formulation,
-                            engine=args.engine, **_tether_mass(args))
-    return _map_report(result, args.step_deg)
+    options = _options(args, drag=args.drag, tether_mass_ratio=args.tether_mass_ratio or 0.0)
+    return map_report(compute_map(args.lp0, args.tension, options), args.step_deg)
 
 
-def _tether_mass(args, mass_kg=None, bodies=None):
-    """``tether_mass_ratio`` (and the deployer's mass fraction) from --tether-mass-ratio or --tether-mass-kg.
-
-    μ = m_t/m̄ with m̄ of the dry bodies; A (the first of the two body masses) is the deployer; with
-    only --mass-kg the two bodies are taken equal (f = ½).
-    """
-    if getattr(args, "tether_mass_kg", None) is not None:
-        tether_kg = check_number("--tether-mass-kg", args.tether_mass_kg, 0.0, math.inf, high_open=True)
-        if not tether_kg:
-            return {}
-        if args.gravity == "exact":
-            raise ValueError("--tether-mass-kg needs --gravity linear (the massive tether has Hill's gravity)")
-        if tether_kg > 1e3 * mass_kg:
-            raise ValueError(f"--tether-mass-kg must be at most 1000 effective masses ({1e3 * mass_kg:.6g} kg), "
-                             f"got {tether_kg:g}")
-        options = {"tether_mass_ratio": tether_kg / mass_kg}
-        if bodies is not None:
-            options["mass_fraction"] = mass_fraction(*bodies)
-        return options
-    ratio = getattr(args, "tether_mass_ratio", None)
-    if ratio is None:
+def _tether_mass_kg(args, mass_kg, bodies):
+    """The model of a tether of ``--tether-mass-kg`` (``{}`` for none): μ = m_t/m̄ with m̄ of the dry bodies, and
+    the mass fraction of body A, the deployer (the first of ``bodies``; with only --mass-kg the two are taken equal,
+    f = ½).  Checked in the units the user typed, so that the message names the option."""
+    if args.tether_mass_kg is None:
         return {}
-    ratio = check_number("--tether-mass-ratio", ratio, 0.0, 1e3)
-    return {"tether_mass_ratio": ratio} if ratio else {}
+    tether_kg = check_number("--tether-mass-kg", args.tether_mass_kg, 0.0, math.inf, high_open=True)
+    if not tether_kg:
+        return {}
+    if args.gravity == "exact":
+        raise ValueError("--tether-mass-kg needs --gravity linear (the massive tether has Hill's gravity)")
+    if tether_kg > TETHER_MASS_RATIO_MAX * mass_kg:
+        raise ValueError(f"--tether-mass-kg must be at most {TETHER_MASS_RATIO_MAX:g} effective masses "
+                         f"({TETHER_MASS_RATIO_MAX * mass_kg:.6g} kg), got {tether_kg:g}")
+    model = {"tether_mass_ratio": tether_kg / mass_kg}
+    if bodies is not None:
+        model["mass_fraction"] = mass_fraction(*bodies)
+    return model
 
 
 def _body_masses(args):
@@ -278,8 +177,9 @@ def _body_masses(args):
 def _run_predict(args):
     bodies = _body_masses(args)
     # Check in the units the user typed, so that the message names the option.
-    _check_altitude_km(args.altitude_km)
-    _check_length_km(args.altitude_km, check_positive("--length-km", args.length_km))
+    check_altitude(args.altitude_km, "--altitude-km", unit="km")
+    check_tether_length(args.altitude_km, check_positive("--length-km", args.length_km), "--length-km",
+                        unit="km")
     check_number("--tension-mN", args.tension_mN, 0.0, math.inf, high_open=True)
     check_positive("--speed-mps", args.speed_mps)
     check_number("--drag-kgpm", args.drag_kgpm, 0.0, math.inf, high_open=True)
@@ -291,16 +191,14 @@ def _run_predict(args):
                        mass_fraction=mass_fraction(*bodies))
     lp0, tension = to_nondimensional(args.altitude_km * 1e3, length_m, args.tension_mN * 1e-3, mass,
                                      args.speed_mps)
-    drag = to_nondimensional_drag(args.drag_kgpm, length_m, mass)
-    check_kernel_range(lp0, tension, drag, check_number("--atol", args.atol), names={
+    tether = _tether_mass_kg(args, mass, bodies)
+    options = _options(args, drag=to_nondimensional_drag(args.drag_kgpm, length_m, mass), **gravity, **tether)
+    options.check_kernel_range(lp0, tension, names={
         "lp0": "L'0 from --speed-mps, --length-km and --altitude-km",
         "tension": "T0 from --tension-mN, the mass, --length-km and --altitude-km",
-        "drag": "k from --drag-kgpm, --length-km and the mass", "atol": "--atol"})
-    tether = _tether_mass(args, mass, bodies)
-    result = deployment_map(lp0, tension, args.step_deg, args.rtol, args.atol, drag=drag,
-                            initial_length=args.initial_length, formulation=args.formulation, engine=args.engine,
-                            **gravity, **tether)
-    report = _map_report(result, args.step_deg)
+        "drag": "k from --drag-kgpm, --length-km and the mass"})
+    result = compute_map(lp0, tension, options)
+    report = map_report(result, args.step_deg)
     report["gravity"] = {"model": args.gravity, **{k: v for k, v in gravity.items() if k != "gravity"}}
     minutes = 2 * math.pi / orbital_rate(args.altitude_km * 1e3) / 60.0
     report["duration_min"] = {key: value * minutes for key, value in report["duration_orbits"].items()}
@@ -315,27 +213,13 @@ def _run_predict(args):
     return report
 
 
-def _check_altitude_km(altitude_km):
-    """Altitude in km, up to where (R_e + h)³ is a finite float (:data:`tetherlib.parameters.RADIUS_MAX_M`)."""
-    return check_number("--altitude-km", altitude_km, 0.0, (RADIUS_MAX_M - EARTH_RADIUS_M) / 1e3, high_open=True)
-
-
-def _check_length_km(altitude_km, length_km):
-    """Tether length below half the orbit radius (either gravity model: see :func:`tetherlib.design.check_tether_length`)."""
-    limit_km = 0.5 * (EARTH_RADIUS_M / 1e3 + altitude_km)
-    if length_km >= limit_km:
-        raise ValueError(f"--length-km must be below half the orbit radius, {limit_km:g} km, got {length_km!r}")
-    return length_km
-
-
 def _run_sweep(args):
-    from .sweeps import sweep
+    from .sweeps import compute_sweep
 
     check_output_path("--out", args.out)  # before the work, not after it
-    result = sweep(args.lp0, args.tension, args.step_deg, args.rtol, args.atol, drag=args.drag,
-                   initial_length=args.initial_length, formulation=args.formulation,
-                   progress=not args.quiet, cache=not args.no_cache, engine=args.engine,
-                   **_sweep_distribution(args), **_tether_mass(args))
+    options = _options(args, drag=args.drag, tether_mass_ratio=args.tether_mass_ratio or 0.0)
+    result = compute_sweep(args.lp0, args.tension, options, progress=not args.quiet, cache=not args.no_cache,
+                           **_sweep_distribution(args))
     result.to_npz(args.out)
     finite = result.average_deployment[np.isfinite(result.average_deployment)]
     return {"out": args.out, "lp0_count": int(result.lp0.size), "tension_count": int(result.tension.size),
@@ -374,7 +258,7 @@ def _interval(text):
 
 
 def _run_design(args):
-    from .design import check_range, design
+    from .design import design
 
     ways = [args.mass_kg is not None, args.total_mass_kg is not None or args.min_body_mass_kg is not None,
             args.body_masses_kg is not None]
@@ -384,8 +268,9 @@ def _run_design(args):
     if (args.total_mass_kg is None) != (args.min_body_mass_kg is None):
         raise ValueError("--total-mass-kg and --min-body-mass-kg go together")
     # Check in the units the user typed, so that the message names the option.
-    altitude_km = _check_altitude_km(args.altitude_km)
-    length_km = _check_length_km(altitude_km, check_positive("--length-km", args.length_km))
+    altitude_km = check_altitude(args.altitude_km, "--altitude-km", unit="km")
+    length_km = check_tether_length(altitude_km, check_positive("--length-km", args.length_km), "--length-km",
+                                    unit="km")
     tension_mN = check_range("--tension-mN", args.tension_mN)
     speed_mps = check_range("--speed-mps", args.speed_mps, low_open=True)
     masses = {}
@@ -398,9 +283,8 @@ def _run_design(args):
         masses["total_mass_kg"] = check_positive("--total-mass-kg", args.total_mass_kg)
         masses["min_body_mass_kg"] = check_number("--min-body-mass-kg", args.min_body_mass_kg, 0.0,
                                                   masses["total_mass_kg"] / 2, low_open=True)
-    margin = check_number("--margin", args.margin, 0.0, 1.0, high_open=True)
     report = design(altitude_km * 1e3, length_km * 1e3, (tension_mN[0] * 1e-3, tension_mN[1] * 1e-3), speed_mps,
-                    margin=margin, step_deg=args.step_deg, rtol=args.rtol, atol=args.atol,
+                    margin=args.margin, step_deg=args.step_deg, rtol=args.rtol, atol=args.atol,
                     initial_length=args.initial_length, formulation=args.formulation, **masses)
     return report.to_dict()
 
@@ -516,10 +400,11 @@ def build_parser():
 
 
 OPTION_NAMES = {
-    "map": {"lp0": "--lp0", "tension": "--tension", "drag": "--drag"},
+    "map": {"lp0": "--lp0", "tension": "--tension", "drag": "--drag", "tether_mass_ratio": "--tether-mass-ratio"},
     "sweep": {"lp0_values x tension_values": "--lp0 x --tension", "lp0_values": "--lp0",
               "tension_values": "--tension", "drag": "--drag", "chunk_pairs": "--chunk-pairs",
-              "scheduler_timeout": "--scheduler-timeout", "scheduler": "--scheduler"},
+              "scheduler_timeout": "--scheduler-timeout", "scheduler": "--scheduler",
+              "tether_mass_ratio": "--tether-mass-ratio"},
     "predict": {"speed_mps": "--speed-mps", "mass_kg": "--mass-kg", "length_m": "--length-km",
                 "tension_N": "--tension-mN", "drag_kgpm": "--drag-kgpm"},
     "design": {"speed_range_mps": "--speed-mps", "tension_range_N": "--tension-mN", "altitude_m": "--altitude-km",
@@ -603,19 +488,14 @@ def main(argv=None):
 
 def _print_output(args, report):
     if args.json:
-        reasons = _undefined_reasons(report) if "attitudes" in report else _undefined_reasons(
-            {"failed": 0, "attitudes": 0})
+        reasons = undefined_reasons(report if "attitudes" in report else {"failed": 0, "attitudes": 0})
         print(json.dumps(strict_json(report, reasons), allow_nan=False))
     elif args.command == "design":
-        from .design import format_report
-
-        print(format_report(report))
+        print(format_design(report))
     elif args.command == "sweep":
-        print(f"wrote {report['out']}: {report['tension_count']} x {report['lp0_count']} pairs "
-              f"(rows T0, columns L'0), {report['failed']} failed trajectories; "
-              f"{report['chunks_computed']} chunks computed, {report['chunks_reused']} reused from the cache")
+        print(format_sweep(report))
     else:
-        _print_report(report)
+        print(format_map(report))
 
 
 def _one_line_warning(command):

@@ -34,23 +34,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import (
+    check_altitude,
     check_initial_length,
-    check_kernel_range,
-    check_map_memory,
     check_number,
     check_positive,
-    check_step_deg,
-    check_tolerances,
+    check_range,
+    check_tether_length,
     check_whole,
 )
 from .core.constants import INITIAL_LENGTH
 from .full_deployment import full_deployment_speed
-from .maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
+from .maps import compute_map
+from .options import DEFAULT_ATOL, DEFAULT_RTOL, Options
 from .parameters import effective_mass, orbital_rate, to_nondimensional
-
-
-def _initial_length(initial_length):
-    return check_initial_length(initial_length)
+from .report import format_design, format_design_markdown
 
 
 def _required_margin(margin):
@@ -93,7 +90,7 @@ def deployment_margin(lp0, tension, initial_length=INITIAL_LENGTH):
             raise ValueError("lp0 entries must be finite numbers > 0")
         if not (np.all(np.isfinite(t)) and np.all(t >= 0)):
             raise ValueError("tension entries must be finite numbers >= 0")
-    initial_length = _initial_length(initial_length)
+    initial_length = check_initial_length(initial_length)
     c = 1.0 - initial_length
     with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
         a = speed * speed
@@ -112,7 +109,7 @@ def tension_limit(lp0, margin=0.0, initial_length=INITIAL_LENGTH):
     """
     lp0 = check_positive("lp0", lp0)
     margin = _required_margin(margin)
-    initial_length = _initial_length(initial_length)
+    initial_length = check_initial_length(initial_length)
     return (((1.0 - margin) * lp0) ** 2 / (1.0 - initial_length) - 1.0 - initial_length) / (2.0 * (1.0 + margin))
 
 
@@ -126,21 +123,6 @@ def speed_needed(tension, margin=0.0, initial_length=INITIAL_LENGTH):
 # --------------------------------------------------------------------------------------------
 # Masses and ranges
 # --------------------------------------------------------------------------------------------
-
-def check_range(name, values, low=0.0, low_open=False):
-    """A (low, high) pair, low ≤ high, both in the allowed interval; a single number is (v, v)."""
-    if np.ndim(values) == 0:
-        values = (values, values)
-    try:
-        first, second = values
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (low, high) pair of numbers, got {values!r}") from None
-    first = check_number(name, first, low, math.inf, low_open=low_open, high_open=True)
-    second = check_number(name, second, low, math.inf, low_open=low_open, high_open=True)
-    if first > second:
-        raise ValueError(f"{name} must have low <= high, got low {first:g} > high {second:g}")
-    return first, second
-
 
 @dataclass(frozen=True)
 class MassRange:
@@ -210,30 +192,6 @@ def effective_mass_range(mass_range_kg=None, *, total_mass_kg=None, min_body_mas
 # --------------------------------------------------------------------------------------------
 # Design points and the report
 # --------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Solver:
-    """Settings of the verifying deployment maps."""
-
-    step_deg: float = 5.0
-    rtol: float = DEFAULT_RTOL
-    atol: float = DEFAULT_ATOL
-    initial_length: float = INITIAL_LENGTH
-    formulation: str = "cartesian"
-
-    def map(self, lp0, tension):
-        return deployment_map(lp0, tension, self.step_deg, self.rtol, self.atol,
-                              initial_length=self.initial_length, formulation=self.formulation)
-
-
-def _solver(step_deg, rtol, atol, initial_length, formulation):
-    step_deg = check_step_deg(step_deg)
-    check_map_memory(step_deg)
-    rtol, atol = check_tolerances(rtol, atol)
-    if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {formulation!r}")
-    return Solver(step_deg, rtol, atol, _initial_length(initial_length), formulation)
-
 
 @dataclass(frozen=True)
 class DesignPoint:
@@ -308,20 +266,25 @@ def design_point(altitude_m, length_m, tension_N, mass_kg, speed_mps, margin=0.0
     -------
     DesignPoint
     """
-    solver = _solver(step_deg, rtol, atol, initial_length, formulation)
+    options = _options(step_deg, rtol, atol, initial_length, formulation)
     return _point(altitude_m, length_m, tension_N, mass_kg, speed_mps, _required_margin(margin), body_masses_kg,
-                  solver, verify)
+                  options, verify)
 
 
-def _point(altitude_m, length_m, tension_N, mass_kg, speed_mps, required, bodies, solver, verify):
+def _options(step_deg, rtol, atol, initial_length, formulation):
+    """The :class:`~tetherlib.options.Options` of the verifying maps."""
+    return Options(rtol=rtol, atol=atol, initial_length=initial_length, formulation=formulation, step_deg=step_deg)
+
+
+def _point(altitude_m, length_m, tension_N, mass_kg, speed_mps, required, bodies, options, verify):
     lp0, tension = to_nondimensional(altitude_m, length_m, tension_N, mass_kg, speed_mps)
     values = dict(tension_N=float(tension_N), speed_mps=float(speed_mps), mass_kg=float(mass_kg),
                   body_masses_kg=None if bodies is None else tuple(float(m) for m in bodies),
-                  lp0=lp0, tension=tension, margin=deployment_margin(lp0, tension, solver.initial_length),
+                  lp0=lp0, tension=tension, margin=deployment_margin(lp0, tension, options.initial_length),
                   required_margin=required)
     if verify:
-        nominal = solver.map(lp0, tension)
-        worst = solver.map((1.0 - required) * lp0, (1.0 + required) * tension)
+        nominal = compute_map(lp0, tension, options)
+        worst = compute_map((1.0 - required) * lp0, (1.0 + required) * tension, options)
         values.update(pfd=nominal.full_deployment, ad=nominal.average_deployment,
                       worst_pfd=worst.full_deployment, worst_ad=worst.average_deployment)
     return DesignPoint(**values)
@@ -447,12 +410,13 @@ class DesignReport:
         }
 
     def summary(self):
-        """A designer-readable report (several lines of text)."""
-        return format_report(self.to_dict())
+        """A designer-readable report (several lines of text: :func:`tetherlib.report.format_design`)."""
+        return format_design(self.to_dict())
 
     def summary_markdown(self):
-        """The report as Markdown: prose and a table of the designs."""
-        return format_report_markdown(self.to_dict())
+        """The report as Markdown: prose and a table of the designs
+        (:func:`tetherlib.report.format_design_markdown`)."""
+        return format_design_markdown(self.to_dict())
 
 
 def _fraction_above(needed, low, high):
@@ -502,18 +466,18 @@ def design(altitude_m, length_m, tension_range_N, speed_range_mps, mass_range_kg
     -------
     DesignReport
     """
-    altitude_m = check_number("altitude_m", altitude_m, 0.0, math.inf, high_open=True)
+    altitude_m = check_altitude(altitude_m)
     length_m = check_positive("length_m", length_m)
     tension_lo, tension_hi = check_range("tension_range_N", tension_range_N)
     speed_lo, speed_hi = check_range("speed_range_mps", speed_range_mps, low_open=True)
     masses = effective_mass_range(mass_range_kg, total_mass_kg=total_mass_kg, min_body_mass_kg=min_body_mass_kg,
                                   body_mass_ranges_kg=body_mass_ranges_kg)
     required = _required_margin(margin)
-    solver = _solver(step_deg, rtol, atol, initial_length, formulation)
+    options = _options(step_deg, rtol, atol, initial_length, formulation)
     points = check_whole("points", points, 2, 401)
     mass_points = check_whole("mass_points", mass_points, 1, 50)
     resolution_N = check_positive("resolution_N", resolution_N)
-    l0 = solver.initial_length
+    l0 = options.initial_length
 
     omega = orbital_rate(altitude_m)
     check_tether_length(altitude_m, length_m)
@@ -522,10 +486,9 @@ def design(altitude_m, length_m, tension_range_N, speed_range_mps, mass_range_kg
     lp0_range = (speed_lo / scale_speed, speed_hi / scale_speed)
     tension_range = (tension_lo / masses.high / scale_tension, tension_hi / masses.low / scale_tension)
     # Every pair a verifying map may run (the worst case too) must be in the integrator's range.
-    check_kernel_range([(1.0 - required) * lp0_range[0], lp0_range[1]], [(1.0 + required) * tension_range[1]],
-                       0.0, solver.atol, names={"lp0": "L'0 from speed_range_mps, altitude_m and length_m",
-                                                "tension": "T0 from tension_range_N, the masses, altitude_m and "
-                                                           "length_m"})
+    options.check_kernel_range([(1.0 - required) * lp0_range[0], lp0_range[1]],
+                               [(1.0 + required) * tension_range[1]], names={"lp0": "L'0 from speed_range_mps, altitude_m and length_m",
+                                      "tension": "T0 from tension_range_N, the masses, altitude_m and length_m"})
 
     def margins(tension_N, mass_kg, speed_mps):
         return deployment_margin(np.asarray(speed_mps) / scale_speed,
@@ -533,14 +496,14 @@ def design(altitude_m, length_m, tension_range_N, speed_range_mps, mass_range_kg
 
     best_margin = float(margins(tension_lo, masses.high, speed_hi))
     largest = _point(altitude_m, length_m, tension_lo, masses.high, speed_hi, required, masses.bodies_high,
-                     solver, verify)
+                     options, verify)
 
     limit = tension_limit(speed_hi / scale_speed, required, l0) * masses.high * scale_tension
     highest = None
     if limit >= tension_lo:
         chosen = tension_hi if limit >= tension_hi else max(tension_lo, math.floor(limit / resolution_N) * resolution_N)
         highest = _point(altitude_m, length_m, chosen, masses.high, speed_hi, required, masses.bodies_high,
-                         solver, verify)
+                         options, verify)
     needed = speed_needed(tension_hi / masses.high / scale_tension, required, l0) * scale_speed
 
     # Plot-ready grid and feasible shares (the speed axis in closed form).
@@ -571,132 +534,7 @@ def design(altitude_m, length_m, tension_range_N, speed_range_mps, mass_range_kg
         margin_grid=margin_grid, feasible_fraction_by_mass=np.asarray(by_mass), initial_length=l0)
 
 
-def check_tether_length(altitude_m, length_m):
-    """The tether must be shorter than half the orbit radius R_e + h (either gravity model; Eq. 7 assumes
-    L_f ≪ R_e + h, and at L_f ≥ R_e + h an end body would pass the Earth's centre)."""
-    from .core.constants import EARTH_RADIUS_M
-
-    radius = EARTH_RADIUS_M + altitude_m
-    if length_m >= 0.5 * radius:
-        raise ValueError(f"length_m must be below half the orbit radius, {0.5 * radius:g} m, got {length_m!r}")
-    return length_m
-
-
 def design_margin(altitude_m, length_m, tension_N, mass_kg, speed_mps, initial_length=INITIAL_LENGTH):
     """Margin ε (:func:`deployment_margin`) of a dimensional design, via Eq. (7)."""
     lp0, tension = to_nondimensional(altitude_m, length_m, tension_N, mass_kg, speed_mps)
     return deployment_margin(lp0, tension, initial_length)
-
-
-# --------------------------------------------------------------------------------------------
-# Text report
-# --------------------------------------------------------------------------------------------
-
-def _percent(value):
-    return f"{100 * value:.1f} %"
-
-
-def _design_lines(name, point):
-    bodies = point["body_masses_kg"]
-    lines = [f"{name}: friction {point['tension_mN']:.1f} mN, separation speed {point['speed_mps']:.3g} m/s,",
-             f"    effective mass {point['mass_kg']:.4g} kg"
-             + (f" (end bodies {bodies[0]:.4g} kg and {bodies[1]:.4g} kg)" if bodies else "")]
-    lines.append(f"    (L'0, T0) = ({point['lp0']:.4g}, {point['tension']:.4g})")
-    if point["margin"] >= 0.001:
-        lines.append(f"    margin {_percent(point['margin'])}: deploys fully even with "
-                     f"{_percent(point['margin'])} less speed and {_percent(point['margin'])} more friction")
-    elif point["margin"] >= 0:
-        lines.append(f"    deploys fully with no margin to spare (margin {100 * point['margin']:.2g} %)")
-    else:
-        lines.append(f"    does not deploy fully from every attitude (margin {_percent(point['margin'])})")
-    if not math.isnan(point["pfd"]):
-        lines.append(f"    deployment map: PFD {point['pfd']:.2f} %, AD {point['ad']:.2f} %")
-        if point["required_margin"] > 0:
-            required = _percent(point["required_margin"])
-            lines.append(f"    with {required} less speed and {required} more friction: PFD {point['worst_pfd']:.2f} %, "
-                         f"AD {point['worst_ad']:.2f} %")
-    return lines
-
-
-def format_report(report):
-    """Text for a :meth:`DesignReport.to_dict` dictionary (what ``tetherlib design`` prints; lines ≤ 100 characters)."""
-    r = report["ranges"]
-    margin = report["required_margin"]
-    with_margin = f" with a {_percent(margin)} margin" if margin else ""
-    lines = [
-        f"mission: altitude {report['mission']['altitude_km']:g} km, "
-        f"tether length {report['mission']['length_km']:g} km",
-        f"design ranges: friction {r['tension_mN'][0]:g} to {r['tension_mN'][1]:g} mN, "
-        f"separation speed {r['speed_mps'][0]:g} to {r['speed_mps'][1]:g} m/s,",
-        f"    effective mass {r['mass_kg'][0]:.4g} to {r['mass_kg'][1]:.4g} kg ({r['mass_description']})",
-        f"nondimensional box (Eq. 7): L'0 in [{r['lp0'][0]:.4g}, {r['lp0'][1]:.4g}], "
-        f"T0 in [{r['tension'][0]:.4g}, {r['tension'][1]:.4g}]",
-        "rule: every initial attitude deploys fully iff L'0 >= sqrt(1 + 2 T0)",
-        "    (the attitudes along the orbit normal are the hardest)",
-    ]
-    if not report["reachable"]:
-        lines.append("full deployment is NOT reachable within these ranges")
-    else:
-        lines.append("full deployment is reachable: at the largest effective mass, "
-                     f"{_percent(report['full_fraction'])} of the friction x speed ranges")
-        lines.append("    deploys fully" + (f", {_percent(report['feasible_fraction'])}{with_margin}" if margin else ""))
-        if not report["meets_margin"]:
-            lines.append(f"no design within the ranges keeps the required {_percent(margin)} margin")
-    lines += _design_lines("largest margin", report["largest_margin"])
-    if report["highest_tension"] is not None:
-        title = f"highest friction{with_margin}" if margin else "highest friction that deploys fully"
-        lines += _design_lines(title, report["highest_tension"])
-        if report["tension_limit_mN"] >= r["tension_mN"][1]:
-            lines.append(f"    (the whole friction range qualifies: the limit is {report['tension_limit_mN']:.1f} mN)")
-    lines.append(f"the highest friction, {r['tension_mN'][1]:g} mN, needs a separation speed of at least "
-                 f"{report['speed_needed_mps']:.3g} m/s")
-    lines.append("    at the largest effective mass" + with_margin)
-    if report["verified"] is None:
-        lines.append("designs not checked with deployment maps (verify=False)")
-    elif report["reachable"]:
-        lines.append("every reported design that should deploy fully does so in its deployment maps"
-                     if report["verified"] else "WARNING: a reported design failed its deployment-map check")
-    return "\n".join(lines)
-
-
-def format_report_markdown(report):
-    """The same report as :func:`format_report`, as Markdown prose and a table of the designs (for the book)."""
-    r = report["ranges"]
-    margin = report["required_margin"]
-    text = [f"Mission: altitude {report['mission']['altitude_km']:g} km, tether length "
-            f"{report['mission']['length_km']:g} km; design ranges: friction {r['tension_mN'][0]:g}–"
-            f"{r['tension_mN'][1]:g} mN, separation speed {r['speed_mps'][0]:g}–{r['speed_mps'][1]:g} m/s, "
-            f"effective mass {r['mass_kg'][0]:.4g}–{r['mass_kg'][1]:.4g} kg ({r['mass_description']}), that is "
-            f"$\\tilde L'_0 \\in$ [{r['lp0'][0]:.4g}, {r['lp0'][1]:.4g}] and $\\tilde T_0 \\in$ "
-            f"[{r['tension'][0]:.4g}, {r['tension'][1]:.4g}] (Eq. 7)."]
-    if not report["reachable"]:
-        text.append("Full deployment is **not** reachable within these ranges.")
-    else:
-        share = (f"{_percent(report['full_fraction'])} of the friction × speed ranges deploys fully"
-                 + (f", {_percent(report['feasible_fraction'])} with a {_percent(margin)} margin" if margin else ""))
-        text.append(f"Full deployment is reachable: at the largest effective mass {share}."
-                    + ("" if report["meets_margin"] or not margin
-                       else f" No design within the ranges keeps the required {_percent(margin)} margin."))
-    text.append(f"The highest friction, {r['tension_mN'][1]:g} mN, needs a separation speed of at least "
-                f"{report['speed_needed_mps']:.3g} m/s at the largest effective mass"
-                + (f" with a {_percent(margin)} margin." if margin else "."))
-    designs = [("largest margin", report["largest_margin"])]
-    if report["highest_tension"] is not None:
-        designs.append((f"highest friction, {_percent(margin)} margin" if margin
-                        else "highest friction, no margin", report["highest_tension"]))
-    header = ["design", "$T_0$ (mN)", "$\\dot L_0$ (m/s)", "$\\bar m$ (kg)", "$(\\tilde L'_0, \\tilde T_0)$",
-              "margin", "PFD / AD (%)"]
-    if margin:
-        header.append(f"at −{_percent(margin)} speed, +{_percent(margin)} friction: PFD / AD (%)")
-    rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for name, point in designs:
-        cells = [name, f"{point['tension_mN']:.1f}", f"{point['speed_mps']:.3g}", f"{point['mass_kg']:.4g}",
-                 f"({point['lp0']:.4g}, {point['tension']:.4g})", _percent(point["margin"]),
-                 "—" if math.isnan(point["pfd"]) else f"{point['pfd']:.2f} / {point['ad']:.2f}"]
-        if margin:
-            cells.append("—" if math.isnan(point["worst_pfd"]) else f"{point['worst_pfd']:.2f} / {point['worst_ad']:.2f}")
-        rows.append("| " + " | ".join(cells) + " |")
-    if report["verified"] is not None and report["reachable"]:
-        text.append("Every reported design that should deploy fully does so in its deployment maps."
-                    if report["verified"] else "**A reported design failed its deployment-map check.**")
-    return " ".join(text) + "\n\n" + "\n".join(rows)

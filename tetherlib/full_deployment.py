@@ -34,25 +34,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_array, check_attitude, check_number, check_positive, check_step_deg
-from .core.batch import deploy_many
+from ._validation import check_array, check_attitude, check_number, check_pair, check_positive
 from .core.constants import INITIAL_LENGTH
 from .core.equations import jacobi_integral_cartesian
-from .core.grid import reduce_grid
+from .core.grid import attitude_angles
 from .core.stepper import FULL
-from .maps import (
-    DEFAULT_ATOL,
-    DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL,
-    attitude_grid,
-    check_options,
-    deployment_map,
-    model_arguments,
-)
+from .integration import integrate_tasks
+from .maps import compute_map
+from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
 from .trajectory import trajectory
 
 
 def _initial_length(initial_length):
+    """L̃(0) in (0, 1), for the closed forms (the integrator needs [√τ, 1): :class:`~tetherlib.options.Options`)."""
     return check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
 
 
@@ -185,8 +179,8 @@ def frozen_attitude_speed(tension, pitch_deg=0.0, roll_deg=0.0, initial_length=I
 # Measurements
 # --------------------------------------------------------------------------------------------
 
-def _is_full_somewhere(lp0, tension, step_deg, rtol, atol, initial_length):
-    return deployment_map(lp0, tension, step_deg, rtol, atol, initial_length=initial_length).full_count > 0
+def _is_full_somewhere(lp0, tension, options):
+    return compute_map(lp0, tension, options).full_count > 0
 
 
 @dataclass(frozen=True)
@@ -243,23 +237,23 @@ def onset(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *, initia
     Onset
     """
     tension = check_positive("tension", tension)
-    step_deg = check_step_deg(step_deg)
     relative_tolerance = check_number("relative_tolerance", relative_tolerance, 0.0, 0.1, low_open=True)
     initial_length = _initial_length(initial_length)
+    options = Options(rtol=rtol, atol=atol, initial_length=initial_length, step_deg=step_deg)
     bound = onset_bound(tension, initial_length)
     full_speed = full_deployment_speed(tension, initial_length)
     low = max(bound, 1e-6)
     high = 1.001 * full_speed
-    if _is_full_somewhere(low, tension, step_deg, rtol, atol, initial_length):  # pragma: no cover
+    if _is_full_somewhere(low, tension, options):  # pragma: no cover
         raise RuntimeError(f"an IP deploys fully at the Jacobi bound L'0 = {low:g} (tension={tension:g}), "
                            "which the bound forbids: check the tolerances")
     while high - low > relative_tolerance * high:
         middle = 0.5 * (low + high)
-        if _is_full_somewhere(middle, tension, step_deg, rtol, atol, initial_length):
+        if _is_full_somewhere(middle, tension, options):
             high = middle
         else:
             low = middle
-    result = deployment_map(high, tension, step_deg, rtol, atol, initial_length=initial_length)
+    result = compute_map(high, tension, options)
     rows, columns = np.nonzero(result.outcome == FULL)
     return Onset(tension=tension, speed=high, lower=low, pitch_deg=result.pitch_deg[rows],
                  roll_deg=result.roll_deg[columns], bound=bound, full_speed=full_speed)
@@ -325,7 +319,7 @@ def threshold_map(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *
     Each IP's bracket starts at [:func:`onset_bound`, 1.001 × :func:`full_deployment_speed`]
     (widened upwards if an IP does not deploy fully at its top) and is halved
     until narrower than ``relative_tolerance`` × its upper end; all IPs are
-    integrated together by the parallel kernel of :mod:`tetherlib.maps`, using the
+    integrated together by the parallel kernel (:mod:`tetherlib.integration`), using the
     grid's symmetries.  The maximum over the grid is the 100 % PFD speed, the
     minimum the onset of PFD > 0 (both to the bracket width).
 
@@ -344,25 +338,18 @@ def threshold_map(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *
     """
     tension = check_positive("tension", tension)
     relative_tolerance = check_number("relative_tolerance", relative_tolerance, 0.0, 0.1, low_open=True)
-    rtol, atol, initial_length, max_steps, _, cartesian = check_options(
-        rtol, atol, initial_length, max_steps, 0.0, "cartesian")
-    angles = attitude_grid(step_deg)
-    reduced = reduce_grid(angles, angles)
+    options = Options(rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps, step_deg=step_deg)
+    angles = attitude_angles(options.step_deg)
+    reduced = options.reduced_grid()
     count = reduced.task_pitch_deg.size
-    pitch = np.deg2rad(reduced.task_pitch_deg)
-    roll = np.deg2rad(reduced.task_roll_deg)
-    full_speed = full_deployment_speed(tension, initial_length)
+    tensions, tasks = np.full(count, tension), np.arange(count)
+    full_speed = full_deployment_speed(tension, options.initial_length)
 
     def full(speeds):
-        final = np.empty(count)
-        outcome = np.empty(count, dtype=np.int8)
-        steps = np.empty(count, dtype=np.int64)
-        deploy_many(speeds, np.full(count, tension), np.zeros(count), np.arange(count), pitch, roll,
-                    initial_length, rtol, atol, max_steps, *model_arguments(cartesian), 0, final, outcome, steps,
-                    np.empty(count), np.empty((count, 6)))
-        return outcome == FULL
+        run = integrate_tasks(speeds, tensions, tasks, reduced.task_pitch_deg, reduced.task_roll_deg, options)
+        return run.outcome == FULL
 
-    low = np.full(count, max(onset_bound(tension, initial_length), 1e-6))
+    low = np.full(count, max(onset_bound(tension, options.initial_length), 1e-6))
     high = np.full(count, 1.001 * full_speed)
     for _ in range(60):
         short = ~full(high)
@@ -433,11 +420,12 @@ def check_full_deployment_speed(tensions, factor=1e-3, step_deg=5.0, rtol=DEFAUL
     tensions = check_array("tensions", tensions, 0.0, math.inf, high_open=True)
     factor = check_number("factor", factor, 0.0, 0.5, low_open=True, high_open=True)
     speeds = full_deployment_speed(tensions, initial_length)
+    options = Options(rtol=rtol, atol=atol, initial_length=initial_length, step_deg=step_deg)
     columns = {name: np.empty(tensions.size) for name in ("pfd_above", "pfd_below", "ad_above", "ad_below")}
     short = []
     for k, (tension, speed) in enumerate(zip(tensions, speeds)):
-        above = deployment_map((1 + factor) * speed, tension, step_deg, rtol, atol, initial_length=initial_length)
-        below = deployment_map((1 - factor) * speed, tension, step_deg, rtol, atol, initial_length=initial_length)
+        above = compute_map((1 + factor) * speed, tension, options)
+        below = compute_map((1 - factor) * speed, tension, options)
         columns["pfd_above"][k], columns["ad_above"][k] = above.full_deployment, above.average_deployment
         columns["pfd_below"][k], columns["ad_below"][k] = below.full_deployment, below.average_deployment
         short.append(np.unique(np.abs(below.roll_deg[np.nonzero(below.outcome != FULL)[1]])))
@@ -544,8 +532,7 @@ def polar_final_length(lp0, tension, initial_length):
     L(t) = −T̃₀ + (L₀ + T̃₀) cos t + L̃′₀ sin t and L′ first vanishes where
     L = −T̃₀ + √((L₀ + T̃₀)² + L̃′₀²).  The deployment is full if that reaches 1.
     """
-    lp0 = check_positive("lp0", lp0)
-    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
-    initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
+    lp0, tension = check_pair(lp0, tension)
+    initial_length = _initial_length(initial_length)
     peak = -tension + math.hypot(initial_length + tension, lp0)
     return min(peak, 1.0)

@@ -10,11 +10,8 @@ Eq. (7) folds them into
 
 import math
 
-from ._validation import FLOAT_MAX, check_number, check_positive
+from ._validation import RADIUS_MAX_M, check_altitude, check_number, check_positive
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
-
-RADIUS_MAX_M = FLOAT_MAX ** (1.0 / 3.0) / 2.0
-"""Largest orbit radius R_e + h, m, whose cube (in Ω² = μ/(R_e + h)³) is a finite float, with a factor 8 to spare."""
 
 
 def orbital_rate(altitude_m, mu_m3ps2=EARTH_MU_M3PS2, earth_radius_m=EARTH_RADIUS_M):
@@ -30,7 +27,7 @@ def orbital_rate(altitude_m, mu_m3ps2=EARTH_MU_M3PS2, earth_radius_m=EARTH_RADIU
         Earth radius R_e, m.
     """
     earth_radius_m = check_number("earth_radius_m", earth_radius_m, 0.0, RADIUS_MAX_M, low_open=True, high_open=True)
-    altitude_m = check_number("altitude_m", altitude_m, 0.0, RADIUS_MAX_M - earth_radius_m, high_open=True)
+    altitude_m = check_altitude(altitude_m, earth_radius_m=earth_radius_m)
     mu_m3ps2 = check_positive("mu_m3ps2", mu_m3ps2)
     radius = earth_radius_m + altitude_m
     rate = math.sqrt(mu_m3ps2 / radius) / radius  # = √(μ/r³), without forming r³

@@ -22,33 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import cache as disk_cache
-from ._validation import (
-    BYTES_PER_PAIR,
-    BYTES_PER_TRAJECTORY,
-    check_array,
-    check_kernel_range,
-    check_map_memory,
-    check_memory,
-    check_number,
-    check_step_deg,
-    check_whole,
-)
+from ._validation import BYTES_PER_PAIR, BYTES_PER_TRAJECTORY, check_array, check_memory, check_number, check_whole
 from .core.constants import INITIAL_LENGTH
-from .core.grid import attitude_angles, reduce_grid
+from .core.grid import attitude_angles
 from .core.stepper import FAILED, FULL
 from .distributed import check_scheduler, connect, run_tasks
-from .maps import (
-    DEFAULT_ATOL,
-    DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL,
-    attitude_grid,
-    check_engine,
-    check_gravity,
-    check_options,
-    check_tether_mass,
-    fold_holds,
-    integrate_reduced,
-)
+from .integration import integrate_reduced
+from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
 
 TRAJECTORIES_PER_CHUNK = 60_000
 """Default chunk size: this many distinct trajectories per task (about 0.1–1 s of work)."""
@@ -79,7 +59,8 @@ class Sweep:
     pitch_deg, roll_deg : ndarray
         The IP grid axes.
     settings : dict
-        step_deg, rtol, atol, drag, initial_length, formulation, max_steps.
+        step_deg, rtol, atol, drag, initial_length, formulation, max_steps, and the model's settings
+        that differ from the paper's (:attr:`tetherlib.options.Options.settings`, what the cache key hashes).
     chunks_computed, chunks_reused : int
         How many chunks this call computed and how many it read from the cache
         (not saved with the sweep).
@@ -211,37 +192,44 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         Bit for bit the same for every ``scheduler`` and whether chunks came from the cache
         (for a given ``engine``).
     """
+    return compute_sweep(lp0_values, tension_values, Options(
+        rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps, formulation=formulation,
+        gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction,
+        tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=step_deg, engine=engine),
+        keep_maps=keep_maps, progress=progress, cache=cache, scheduler=scheduler, chunk_pairs=chunk_pairs,
+        scheduler_timeout=scheduler_timeout)
+
+
+def compute_sweep(lp0_values, tension_values, options, *, keep_maps=False, progress=True, cache=True,
+                  scheduler=None, chunk_pairs=None, scheduler_timeout=3.0):
+    """:func:`sweep` of the grid ``lp0_values`` × ``tension_values`` with validated
+    :class:`~tetherlib.options.Options` (the entry for a caller that holds its options already: the command line).
+
+    The values and the other arguments, as for :func:`sweep`, are checked here; so is the memory all the
+    pairs, and each chunk, will take.
+
+    Returns
+    -------
+    Sweep
+    """
     lp0_values = check_array("lp0_values", lp0_values, 0.0, math.inf, low_open=True, high_open=True)
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
-    rtol, atol, initial_length, max_steps, drag, _ = check_options(
-        rtol, atol, initial_length, max_steps, drag, formulation)
-    tether_mass_ratio, mass_fraction, body_fraction = check_tether_mass(tether_mass_ratio, mass_fraction, gravity,
-                                                                        formulation)
-    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
-    engine = check_engine(engine)
-    check_kernel_range(lp0_values, tension_values, drag, atol, names={"lp0": "lp0_values", "tension": "tension_values"})
-    side = check_map_memory(check_step_deg(step_deg))
+    options.check_kernel_range(lp0_values, tension_values, names={"lp0": "lp0_values", "tension": "tension_values"})
+    angles = attitude_angles(options.step_deg)
+    side = angles.size
     pairs = lp0_values.size * tension_values.size
     check_memory("lp0_values x tension_values", f"{lp0_values.size} x {tension_values.size}",
                  pairs * (BYTES_PER_PAIR + (8 * side * side if keep_maps else 0)),
                  f"{pairs} pairs" + (" with their maps (keep_maps)" if keep_maps else ""), "use fewer values")
-    angles = attitude_grid(step_deg)
     check_scheduler(scheduler)
     scheduler_timeout = check_number("scheduler_timeout", scheduler_timeout, 0.0, 3600.0, low_open=True)
-    settings = dict(step_deg=float(step_deg), rtol=rtol, atol=atol, drag=drag,
-                    initial_length=initial_length, formulation=formulation, max_steps=max_steps)
-    if gravity != "linear":  # the linear key is unchanged
-        settings.update(gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction)
-    if tether_mass_ratio:  # the massless key is unchanged
-        settings.update(tether_mass_ratio=tether_mass_ratio, mass_fraction=body_fraction)
-    if engine != "cpu":  # equal to rounding, not bit for bit: its own key (the CPU key is unchanged)
-        settings.update(engine=engine)
-    map_shape = (angles.size, angles.size)
+    map_shape = (side, side)
+    trajectories_per_pair = options.reduced_grid().weight.size
     if chunk_pairs is None:
-        per_chunk = CUDA_TRAJECTORIES_PER_CHUNK if engine == "cuda" else TRAJECTORIES_PER_CHUNK
-        chunk_pairs = max(1, per_chunk // _reduced_grid(settings).weight.size)
+        per_chunk = CUDA_TRAJECTORIES_PER_CHUNK if options.engine == "cuda" else TRAJECTORIES_PER_CHUNK
+        chunk_pairs = max(1, per_chunk // trajectories_per_pair)
     chunk_pairs = check_whole("chunk_pairs", chunk_pairs, 1, 10**9)
-    trajectories = min(chunk_pairs, pairs) * _reduced_grid(settings).weight.size
+    trajectories = min(chunk_pairs, pairs) * trajectories_per_pair
     check_memory("chunk_pairs", chunk_pairs, trajectories * BYTES_PER_TRAJECTORY + (
         min(chunk_pairs, pairs) * 8 * side * side if keep_maps else 0),
         f"chunks of {trajectories} trajectories", "use smaller chunks")
@@ -250,7 +238,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     lp0_flat, tension_flat = lp0_grid.ravel(), tension_grid.ravel()
     chunks = [(lp0_flat[start:start + chunk_pairs], tension_flat[start:start + chunk_pairs])
               for start in range(0, lp0_flat.size, chunk_pairs)]
-    results, computed = _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progress,
+    results, computed = _run_chunks(chunks, options, keep_maps, map_shape, cache, scheduler, progress,
                                     scheduler_timeout)
 
     def gather(name):
@@ -262,19 +250,19 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
         full_deployment=gather("full_deployment").reshape(shape), failed_count=gather("failed_count").reshape(shape),
         mean_steps=gather("mean_steps").reshape(shape),
         final_length=gather("final_length").reshape(shape + map_shape) if keep_maps else None,
-        pitch_deg=angles, roll_deg=angles, settings=settings,
+        pitch_deg=angles, roll_deg=angles, settings=options.settings,
         chunks_computed=computed, chunks_reused=len(chunks) - computed)
 
 
-def compute_chunk(lp0, tension, settings, keep_maps=False):
+def compute_chunk(lp0, tension, options, keep_maps=False):
     """AD, PFD, failed trajectories and mean steps of the pairs ``(lp0[i], tension[i])``: one task of a sweep.
 
     Parameters
     ----------
     lp0, tension : ndarray
-        Equal-length arrays of L̃′₀ and T̃₀ (validated by :func:`sweep`).
-    settings : dict
-        As :attr:`Sweep.settings` (validated).
+        Equal-length arrays of L̃′₀ and T̃₀ (checked by :func:`compute_sweep`).
+    options : Options
+        The sweep's :class:`~tetherlib.options.Options`.
     keep_maps : bool
         Also return the maps (``final_length``, shape ``(n, n_pitch, n_roll)``).
 
@@ -284,12 +272,8 @@ def compute_chunk(lp0, tension, settings, keep_maps=False):
         ``average_deployment``, ``full_deployment`` (%, NaN where a trajectory failed),
         ``failed_count``, ``mean_steps``, one entry per pair.  Runs in Dask workers too.
     """
-    reduced = _reduced_grid(settings)
-    final, outcome, steps = integrate_reduced(
-        lp0, tension, np.full(lp0.size, settings["drag"]), reduced, settings["initial_length"],
-        settings["rtol"], settings["atol"], settings["max_steps"], settings["formulation"] == "cartesian", 0,
-        settings.get("length_ratio"), settings.get("mass_fraction"), engine=settings.get("engine", "cpu"),
-        tether_mass=settings.get("tether_mass_ratio", 0.0))[:3]
+    reduced = options.reduced_grid()
+    final, outcome, steps = integrate_reduced(lp0, tension, reduced, options)[:3]
     weight = reduced.weight  # whole numbers: full maps give exactly 100 %
     total = weight.sum()
     failed = (outcome == FAILED) @ weight
@@ -301,12 +285,6 @@ def compute_chunk(lp0, tension, settings, keep_maps=False):
     if keep_maps:
         arrays["final_length"] = final[:, reduced.source]
     return arrays
-
-
-def _reduced_grid(settings):
-    """The distinct trajectories of the IP grid under the symmetries that the settings keep."""
-    angles = attitude_angles(settings["step_deg"])
-    return reduce_grid(angles, angles, fold=fold_holds(settings.get("length_ratio"), settings.get("mass_fraction")))
 
 
 CHUNK_DTYPES = {"average_deployment": np.float64, "full_deployment": np.float64,
@@ -324,8 +302,9 @@ def _load_chunk(key, count, keep_maps, map_shape):
     return stored
 
 
-def _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progress, scheduler_timeout=3.0):
+def _run_chunks(chunks, options, keep_maps, map_shape, cache, scheduler, progress, scheduler_timeout=3.0):
     """Every chunk's arrays (from the cache or computed, each stored as it finishes) and how many were computed."""
+    settings = options.settings
     keys = [disk_cache.cache_key("sweep-chunk", lp0=lp0, tension=tension, **settings) for lp0, tension in chunks]
     writable = False
     if cache:
@@ -359,9 +338,9 @@ def _run_chunks(chunks, settings, keep_maps, map_shape, cache, scheduler, progre
         lp0_parts, tension_parts = [chunks[i][0] for i in todo], [chunks[i][1] for i in todo]
         if scheduler is None:
             for j, (lp0, tension) in enumerate(zip(lp0_parts, tension_parts)):
-                finished(j, compute_chunk(lp0, tension, settings, keep_maps))
+                finished(j, compute_chunk(lp0, tension, options, keep_maps))
         elif todo:
             run_tasks(scheduler, compute_chunk, (lp0_parts, tension_parts), finished,
                       names=[f"sweep-chunk-{i}-{keys[i]}" for i in todo], timeout=scheduler_timeout,
-                      settings=settings, keep_maps=keep_maps)
+                      options=options, keep_maps=keep_maps)
     return results, len(todo)

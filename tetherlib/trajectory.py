@@ -5,20 +5,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_attitude, check_kernel_range, check_memory, check_whole
+from ._validation import check_attitude, check_max_step, check_memory, check_pair, check_whole
 from .core.constants import INITIAL_LENGTH
 from .core.stepper import deploy
-from .maps import (
-    DEFAULT_ATOL,
-    DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL,
-    check_gravity,
-    check_options,
-    check_pair,
-    check_tether_mass,
-    kernel_errors,
-    model_arguments,
-)
+from .integration import kernel_errors
+from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
 
 
 @dataclass(frozen=True)
@@ -100,28 +91,24 @@ def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAUL
     """
     lp0, tension = check_pair(lp0, tension)
     pitch_deg, roll_deg = check_attitude(pitch_deg, roll_deg)
-    rtol, atol, initial_length, max_steps, drag, cartesian = check_options(
-        rtol, atol, initial_length, max_steps, drag, formulation)
-    tether_mass_ratio, mass_fraction, body_fraction = check_tether_mass(tether_mass_ratio, mass_fraction, gravity,
-                                                                        formulation)
-    length_ratio, mass_fraction = check_gravity(gravity, length_ratio, mass_fraction, formulation)
-    if body_fraction is not None:
-        mass_fraction = body_fraction
-    if not (isinstance(max_step, (int, float)) and max_step > 0 and not math.isnan(max_step)):
-        raise ValueError(f"max_step must be a number in (0, inf], got {max_step!r}")
+    options = Options(rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps,
+                      formulation=formulation, gravity=gravity, length_ratio=length_ratio,
+                      mass_fraction=mass_fraction, tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=None)
+    max_step = check_max_step(max_step)
     event_checks = check_whole("event_checks", event_checks, 0, 10_000)
-    check_kernel_range(lp0, tension, drag, atol)
-    capacity = max_steps + 2
-    check_memory("max_steps", max_steps, 56 * capacity, "room for that many recorded steps", "pass fewer max_steps")
+    options.check_kernel_range(lp0, tension)
+    capacity = options.max_steps + 2
+    check_memory("max_steps", options.max_steps, 56 * capacity, "room for that many recorded steps",
+                 "pass fewer max_steps")
     times = np.empty(capacity)
     states = np.empty((capacity, 6))
     with kernel_errors(lp0, tension):
         final_length, outcome, accepted, _, recorded, _ = deploy(
-            lp0, tension, drag, math.radians(pitch_deg), math.radians(roll_deg), initial_length,
-            rtol, atol, float(max_step), max_steps, *model_arguments(cartesian, length_ratio, mass_fraction, tether_mass_ratio),
-            event_checks, times, states)
+            lp0, tension, options.drag, math.radians(pitch_deg), math.radians(roll_deg), options.initial_length,
+            options.rtol, options.atol, max_step, options.max_steps, *options.kernel_model, event_checks,
+            times, states)
     times, states = times[:recorded].copy(), states[:recorded].copy()
-    if cartesian:
+    if options.cartesian:
         columns = spherical_from_cartesian(states)
     else:
         columns = tuple(states[:, i] for i in range(6))
@@ -129,4 +116,4 @@ def trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAUL
     return Trajectory(time=times, length=length, length_rate=length_rate, pitch=pitch,
                       pitch_rate=pitch_rate, roll=roll, roll_rate=roll_rate, state=states,
                       final_length=float(final_length), outcome=int(outcome), steps=int(accepted),
-                      formulation=formulation)
+                      formulation=options.formulation)
