@@ -94,6 +94,13 @@ BAD_INPUT = [
     (["sweep", "--lp0", "1", "--tension", "1", "--out", "x.npz", "--scheduler", "local:0"], "local:N"),
     (["sweep", "--lp0", "1", "--tension", "1", "--out", "x.npz", "--scheduler", "host:8786"], "--scheduler"),
     (["frobnicate"], "frobnicate"),
+    (["map", "--lp0", "1", "--tension", "2", "--tether-mass-ratio", "-1"], "--tether-mass-ratio"),
+    (["map", "--lp0", "1", "--tension", "2", "--tether-mass-ratio", "1", "--formulation", "spherical"],
+     "--tether-mass-ratio > 0 needs --formulation"),
+    (["predict", "--altitude-km", "1200", "--length-km", "2.85", "--tension-mN", "100", "--mass-kg", "17.5",
+      "--speed-mps", "5", "--atol", "1e-200"], "--atol must be in"),
+    (["predict", "--altitude-km", "1200", "--length-km", "2.85", "--tension-mN", "100", "--mass-kg", "17.5",
+      "--speed-mps", "5", "--tether-mass-kg", "20000"], "--tether-mass-kg must be at most 1000 effective masses"),
 ]
 """Bad input, each with the option its one-line error must name."""
 IN_A_PROCESS = [0, 8, 12, 19]

@@ -24,7 +24,6 @@ import types
 import numpy as np
 import pytest
 
-import tetherlib
 from tetherlib import cli
 from tetherlib.core import cuda as gpu
 from tetherlib.core import stepper

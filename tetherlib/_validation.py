@@ -59,6 +59,13 @@ def check_array(name, values, low=-math.inf, high=math.inf, low_open=False, high
     return array
 
 
+def check_same_length(names, first, second):
+    """Two checked arrays (:func:`check_array`) of one length, named ``names = (first_name, second_name)``."""
+    if first.size != second.size:
+        raise ValueError(f"{names[0]} and {names[1]} must have the same length, got {first.size} and {second.size}")
+    return first, second
+
+
 def check_choice(name, value, choices):
     """``value`` if it is one of the strings ``choices`` (a formulation, a gravity model, an engine)."""
     if not isinstance(value, str) or value not in choices:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_array, check_pair, check_step_deg
+from ._validation import check_array, check_pair, check_same_length, check_step_deg
 from .core.constants import INITIAL_LENGTH
 from .core.grid import attitude_angles
 from .core.stepper import FAILED, FULL, STOPPED
@@ -270,8 +270,7 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
                       mass_fraction=mass_fraction, tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=None)
     pitch_deg = check_array("pitch_deg", pitch_deg, -90.0, 90.0)
     roll_deg = check_array("roll_deg", roll_deg, -90.0, 90.0)
-    if pitch_deg.size != roll_deg.size:
-        raise ValueError(f"pitch_deg and roll_deg must have the same length, got {pitch_deg.size} and {roll_deg.size}")
+    check_same_length(("pitch_deg", "roll_deg"), pitch_deg, roll_deg)
     options.check_kernel_range(lp0, tension)
     run = integrate_tasks(np.array([lp0]), np.array([tension]), np.zeros(pitch_deg.size, dtype=np.int64),
                           pitch_deg, roll_deg, options)

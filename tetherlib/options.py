@@ -63,7 +63,8 @@ class Options:
     max_steps : int
         Step attempts allowed per trajectory before it is reported as failed, in [10, 1e8].
     formulation : {"cartesian", "spherical"}
-        Which form of the equations of motion to integrate (:data:`FORMULATIONS`).
+        Which form of the equations of motion to integrate (:data:`FORMULATIONS`): the rotating-frame
+        Cartesian form, or Eqs. (4)–(6) verbatim; both give the same results to the tolerance.
     gravity : {"linear", "exact"}
         The paper's Hill gravity, or inverse-square gravity on each end body (:data:`GRAVITY`).
     length_ratio : float or None
@@ -75,7 +76,8 @@ class Options:
         μ = ρL_f/m̄ in [0, :data:`TETHER_MASS_RATIO_MAX`] (0: the paper's massless tether); μ > 0 needs
         linear gravity and the Cartesian formulation.
     drag : float
-        k̃ ≥ 0 in T̃ = T̃₀ + k̃ L̃′² (0: the paper's constant tension).
+        k̃ ≥ 0 in T̃ = T̃₀ + k̃ L̃′², the nondimensional tension of Eq. (7) with a friction that grows with the
+        paying-out speed (0: the paper's constant tension).
     step_deg : float or None
         The IP grid step, a divisor of 90°, whose grid must fit the memory budget; None for an entry point
         without a grid (:func:`tetherlib.trajectory`, :func:`tetherlib.deploy_attitudes`).
@@ -136,12 +138,8 @@ class Options:
 
     @property
     def fold(self):
-        """Whether θ₀ = −90° ≡ +90° is a symmetry: always for linear gravity, for exact only if m_A = m_B.
-
-        θ₀ → θ₀ + 180° maps (x, y, z) to (−x, −y, z): r → −r, which swaps the end bodies (f → 1 − f),
-        then the mirror z → −z.
-        """
-        return self.length_ratio is None or self.mass_fraction == 0.5
+        """Whether θ₀ = −90° ≡ +90° is a symmetry of this model (:func:`fold_holds`)."""
+        return fold_holds(self.length_ratio, self.mass_fraction)
 
     def reduced_grid(self):
         """The distinct trajectories of the IP grid (:func:`tetherlib.core.grid.reduce_grid`) under the
@@ -172,6 +170,15 @@ class Options:
         if not self.use_symmetry:
             settings.update(use_symmetry=False)
         return settings
+
+
+def fold_holds(length_ratio=None, mass_fraction=None):
+    """Whether θ₀ = −90° ≡ +90° is a symmetry: always for linear gravity, for exact only if m_A = m_B.
+
+    θ₀ → θ₀ + 180° maps (x, y, z) to (−x, −y, z): r → −r, which swaps the end bodies (f → 1 − f),
+    then the mirror z → −z.  ``length_ratio`` None is linear gravity (a tether with mass too).
+    """
+    return length_ratio is None or mass_fraction == 0.5
 
 
 def _model(gravity, length_ratio, mass_fraction, tether_mass_ratio, formulation):
