@@ -82,7 +82,8 @@ def test_public_functions(call, name):
     (dict(step_deg=7), "step_deg"), (dict(engine="tpu"), "engine"), (dict(gravity="newton"), "gravity"),
     (dict(gravity="exact"), "length_ratio"), (dict(length_ratio=0.1), "length_ratio"),
     (dict(gravity="exact", length_ratio=0.1, mass_fraction=0.5, formulation="spherical"), "gravity"),
-    (dict(tether_mass_ratio=2e3), "tether_mass_ratio"), (dict(tether_mass_ratio=1, gravity="exact"), "tether_mass_ratio"),
+    (dict(tether_mass_ratio=2e3), "tether_mass_ratio"),
+    (dict(tether_mass_ratio=1, gravity="exact"), "tether_mass_ratio"),
     (dict(tether_mass_ratio=1, mass_fraction=1.0), "mass_fraction"),
 ])
 def test_options_are_checked_when_made(bad, name):
@@ -96,7 +97,8 @@ def test_options_are_checked_when_made(bad, name):
 
 def test_options_carry_normalised_values_and_the_kernels_arguments():
     default = Options()
-    assert (default.rtol, default.atol, default.max_steps, default.step_deg) == (DEFAULT_RTOL, DEFAULT_ATOL, 100_000, 5.0)
+    assert (default.rtol, default.atol, default.max_steps) == (DEFAULT_RTOL, DEFAULT_ATOL, 100_000)
+    assert default.step_deg == 5.0 and default.mass_fraction is None and default.engine == "cpu"
     assert default.kernel_model == (LINEAR, 0.0, 0.5, 0.0) and default.fold
     assert Options(formulation="spherical").kernel_model == (SPHERICAL, 0.0, 0.5, 0.0)
     massive = Options(tether_mass_ratio=0.2)

@@ -43,6 +43,16 @@ def check_positive(name, value):
     return check_number(name, value, 0.0, math.inf, low_open=True, high_open=True)
 
 
+def check_nonnegative(name, value):
+    """A finite number ≥ 0."""
+    return check_number(name, value, 0.0, math.inf, high_open=True)
+
+
+def check_fraction(name, value):
+    """A number in the open interval (0, 1): a mass fraction, an initial length L̃(0) of the closed forms."""
+    return check_number(name, value, 0.0, 1.0, low_open=True, high_open=True)
+
+
 def check_array(name, values, low=-math.inf, high=math.inf, low_open=False, high_open=False):
     """A non-empty 1-D float array, every entry finite and inside the interval."""
     try:
@@ -76,7 +86,7 @@ def check_choice(name, value, choices):
 def check_pair(lp0, tension):
     """The nondimensional pair of Eq. (7): L̃′₀ a finite number > 0, T̃₀ a finite number ≥ 0; as floats."""
     lp0 = check_positive("lp0", lp0)
-    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
+    tension = check_nonnegative("tension", tension)
     return lp0, tension
 
 

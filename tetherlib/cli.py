@@ -14,6 +14,7 @@ import numpy as np
 from . import __version__
 from ._validation import (
     check_altitude,
+    check_nonnegative,
     check_number,
     check_output_path,
     check_positive,
@@ -142,7 +143,7 @@ def _tether_mass_kg(args, mass_kg, bodies):
     f = ½).  Checked in the units the user typed, so that the message names the option."""
     if args.tether_mass_kg is None:
         return {}
-    tether_kg = check_number("--tether-mass-kg", args.tether_mass_kg, 0.0, math.inf, high_open=True)
+    tether_kg = check_nonnegative("--tether-mass-kg", args.tether_mass_kg)
     if not tether_kg:
         return {}
     if args.gravity == "exact":
@@ -180,9 +181,9 @@ def _run_predict(args):
     check_altitude(args.altitude_km, "--altitude-km", unit="km")
     check_tether_length(args.altitude_km, check_positive("--length-km", args.length_km), "--length-km",
                         unit="km")
-    check_number("--tension-mN", args.tension_mN, 0.0, math.inf, high_open=True)
+    check_nonnegative("--tension-mN", args.tension_mN)
     check_positive("--speed-mps", args.speed_mps)
-    check_number("--drag-kgpm", args.drag_kgpm, 0.0, math.inf, high_open=True)
+    check_nonnegative("--drag-kgpm", args.drag_kgpm)
     mass = check_positive("--mass-kg", args.mass_kg) if bodies is None else effective_mass(*bodies)
     length_m = args.length_km * 1e3
     gravity = {}

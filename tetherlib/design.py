@@ -36,6 +36,7 @@ import numpy as np
 from ._validation import (
     check_altitude,
     check_initial_length,
+    check_nonnegative,
     check_number,
     check_positive,
     check_range,
@@ -80,7 +81,7 @@ def deployment_margin(lp0, tension, initial_length=INITIAL_LENGTH):
     scalar = np.ndim(lp0) == 0 and np.ndim(tension) == 0
     if scalar:
         speed = np.float64(check_positive("lp0", lp0))
-        t = check_number("tension", tension, 0.0, math.inf, high_open=True)
+        t = check_nonnegative("tension", tension)
     else:
         try:
             speed, t = np.asarray(lp0, dtype=float), np.asarray(tension, dtype=float)
@@ -115,7 +116,7 @@ def tension_limit(lp0, margin=0.0, initial_length=INITIAL_LENGTH):
 
 def speed_needed(tension, margin=0.0, initial_length=INITIAL_LENGTH):
     """Smallest L̃′₀ whose margin at T̃₀ is at least ``margin``: √((1 − L₀)(1 + L₀ + 2(1 + ε)T̃₀))/(1 − ε)."""
-    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
+    tension = check_nonnegative("tension", tension)
     margin = _required_margin(margin)
     return full_deployment_speed((1.0 + margin) * tension, initial_length) / (1.0 - margin)
 

@@ -34,7 +34,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_array, check_attitude, check_number, check_pair, check_positive
+from ._validation import (
+    check_array,
+    check_attitude,
+    check_fraction,
+    check_nonnegative,
+    check_number,
+    check_pair,
+    check_positive,
+)
 from .core.constants import INITIAL_LENGTH
 from .core.equations import jacobi_integral_cartesian
 from .core.grid import attitude_angles
@@ -47,13 +55,13 @@ from .trajectory import trajectory
 
 def _initial_length(initial_length):
     """L̃(0) in (0, 1), for the closed forms (the integrator needs [√τ, 1): :class:`~tetherlib.options.Options`)."""
-    return check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
+    return check_fraction("initial_length", initial_length)
 
 
 def _tensions(tension):
     """Scalar or 1-D array of T̃₀ ≥ 0; returns (array, was_scalar)."""
     if np.ndim(tension) == 0:
-        return np.array([check_number("tension", tension, 0.0, math.inf, high_open=True)]), True
+        return np.array([check_nonnegative("tension", tension)]), True
     shape = np.shape(tension)
     return check_array("tension", np.ravel(tension), 0.0, math.inf, high_open=True).reshape(shape), False
 

@@ -9,14 +9,15 @@ read off the value (:attr:`Options.kernel_model`, :meth:`Options.reduced_grid`),
 key (:attr:`Options.settings`).
 """
 
-import math
 from dataclasses import dataclass
 
 from ._validation import (
     check_choice,
+    check_fraction,
     check_initial_length,
     check_kernel_range,
     check_map_memory,
+    check_nonnegative,
     check_number,
     check_step_deg,
     check_tolerances,
@@ -105,7 +106,7 @@ class Options:
         rtol, atol = check_tolerances(self.rtol, self.atol)
         values = dict(rtol=rtol, atol=atol, initial_length=check_initial_length(self.initial_length),
                       max_steps=check_whole("max_steps", self.max_steps, 10, 10**8),
-                      drag=check_number("drag", self.drag, 0.0, math.inf, high_open=True),
+                      drag=check_nonnegative("drag", self.drag),
                       formulation=check_choice("formulation", self.formulation, FORMULATIONS))
         values.update(_model(self.gravity, self.length_ratio, self.mass_fraction, self.tether_mass_ratio,
                              values["formulation"]))
@@ -182,7 +183,8 @@ def fold_holds(length_ratio=None, mass_fraction=None):
 
 
 def _model(gravity, length_ratio, mass_fraction, tether_mass_ratio, formulation):
-    """The checked model: ``gravity``, ``length_ratio``, ``mass_fraction`` and ``tether_mass_ratio`` of :class:`Options`.
+    """The checked model of :class:`Options`: its ``gravity``, ``length_ratio``, ``mass_fraction`` and
+    ``tether_mass_ratio``.
 
     A tether with mass (μ > 0) is paid out in Hill's gravity and integrated in Cartesian form, with f of the dry
     bodies; exact gravity needs ε and f, and the Cartesian form; linear gravity takes neither (passing one is an
@@ -195,8 +197,7 @@ def _model(gravity, length_ratio, mass_fraction, tether_mass_ratio, formulation)
                              f"got {gravity!r}")
         if formulation != "cartesian":
             raise ValueError(f"tether_mass_ratio > 0 needs formulation='cartesian', got {formulation!r}")
-        fraction = check_number("mass_fraction", 0.5 if mass_fraction is None else mass_fraction, 0.0, 1.0,
-                                low_open=True, high_open=True)
+        fraction = check_fraction("mass_fraction", 0.5 if mass_fraction is None else mass_fraction)
         _gravity("linear", length_ratio, None, formulation)
         return dict(gravity="linear", length_ratio=None, mass_fraction=fraction, tether_mass_ratio=tether_mass_ratio)
     length_ratio, mass_fraction = _gravity(gravity, length_ratio, mass_fraction, formulation)
@@ -216,7 +217,7 @@ def _gravity(gravity, length_ratio, mass_fraction, formulation):
         if value is None:
             raise ValueError(f"{name} is required with gravity='exact'")
     length_ratio = check_number("length_ratio", length_ratio, 0.0, 0.5, low_open=True, high_open=True)
-    mass_fraction = check_number("mass_fraction", mass_fraction, 0.0, 1.0, low_open=True, high_open=True)
+    mass_fraction = check_fraction("mass_fraction", mass_fraction)
     if formulation != "cartesian":
         raise ValueError(f"gravity='exact' needs formulation='cartesian', got {formulation!r}")
     return length_ratio, mass_fraction

@@ -10,7 +10,7 @@ Eq. (7) folds them into
 
 import math
 
-from ._validation import RADIUS_MAX_M, check_altitude, check_number, check_positive
+from ._validation import RADIUS_MAX_M, check_altitude, check_nonnegative, check_number, check_positive
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
 
 
@@ -46,7 +46,7 @@ def effective_mass(mass_a_kg, mass_b_kg):
 
 def length_ratio(altitude_m, length_m, earth_radius_m=EARTH_RADIUS_M):
     """ε = L_f/(R_e + h), the tether's length in orbital radii (exact gravity; the paper's model has ε → 0)."""
-    altitude_m = check_number("altitude_m", altitude_m, 0.0, math.inf, high_open=True)
+    altitude_m = check_nonnegative("altitude_m", altitude_m)
     length_m = check_positive("length_m", length_m)
     earth_radius_m = check_positive("earth_radius_m", earth_radius_m)
     return length_m / (earth_radius_m + altitude_m)
@@ -87,7 +87,7 @@ def to_nondimensional(altitude_m, length_m, tension_N, mass_kg, speed_mps,
     """
     omega = orbital_rate(altitude_m, mu_m3ps2, earth_radius_m)
     length_m = check_positive("length_m", length_m)
-    tension_N = check_number("tension_N", tension_N, 0.0, math.inf, high_open=True)
+    tension_N = check_nonnegative("tension_N", tension_N)
     mass_kg = check_positive("mass_kg", mass_kg)
     speed_mps = check_positive("speed_mps", speed_mps)
     lp0 = _finite_ratio("L'0 = speed_mps / (orbital rate x length_m)", speed_mps, omega * length_m)
@@ -116,7 +116,7 @@ def to_nondimensional_drag(drag_kgpm, length_m, mass_kg):
 
     With T = T₀ + k L̇² and L̇ = Ω L_f L̃′, T/(m̄ L_f Ω²) = T̃₀ + (k L_f / m̄) L̃′².
     """
-    drag_kgpm = check_number("drag_kgpm", drag_kgpm, 0.0, math.inf, high_open=True)
+    drag_kgpm = check_nonnegative("drag_kgpm", drag_kgpm)
     length_m = check_positive("length_m", length_m)
     mass_kg = check_positive("mass_kg", mass_kg)
     return _finite_ratio("k = drag_kgpm x length_m / mass_kg", drag_kgpm * length_m, mass_kg)
@@ -141,7 +141,7 @@ def to_dimensional(lp0, tension, altitude_m, length_m, mass_kg,
         L̇₀ = L̃′₀ Ω L_f, m/s.
     """
     lp0 = check_positive("lp0", lp0)
-    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
+    tension = check_nonnegative("tension", tension)
     omega = orbital_rate(altitude_m, mu_m3ps2, earth_radius_m)
     length_m = check_positive("length_m", length_m)
     mass_kg = check_positive("mass_kg", mass_kg)
