@@ -34,7 +34,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import (
-    check_altitude,
     check_initial_length,
     check_nonnegative,
     check_number,
@@ -467,7 +466,7 @@ def design(altitude_m, length_m, tension_range_N, speed_range_mps, mass_range_kg
     -------
     DesignReport
     """
-    altitude_m = check_altitude(altitude_m)
+    altitude_m = check_nonnegative("altitude_m", altitude_m)  # its upper end: orbital_rate, below
     length_m = check_positive("length_m", length_m)
     tension_lo, tension_hi = check_range("tension_range_N", tension_range_N)
     speed_lo, speed_hi = check_range("speed_range_mps", speed_range_mps, low_open=True)
