@@ -10,7 +10,7 @@ Eq. (7) folds them into
 
 import math
 
-from ._validation import RADIUS_MAX_M, check_altitude, check_nonnegative, check_number, check_positive
+from ._validation import RADIUS_MAX_M, check_altitude, check_nonnegative, check_number, check_pair, check_positive
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
 
 
@@ -140,8 +140,7 @@ def to_dimensional(lp0, tension, altitude_m, length_m, mass_kg,
     speed_mps : float
         L̇₀ = L̃′₀ Ω L_f, m/s.
     """
-    lp0 = check_positive("lp0", lp0)
-    tension = check_nonnegative("tension", tension)
+    lp0, tension = check_pair(lp0, tension)
     omega = orbital_rate(altitude_m, mu_m3ps2, earth_radius_m)
     length_m = check_positive("length_m", length_m)
     mass_kg = check_positive("mass_kg", mass_kg)
