@@ -32,7 +32,9 @@ from scipy.optimize import brentq, minimize_scalar
 from tetherlib import cache as disk_cache
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.stepper import FULL, STOPPED
-from tetherlib.maps import check_gravity, check_pair, deploy_attitudes, deployment_map
+from tetherlib._validation import check_pair
+from tetherlib.maps import deploy_attitudes, deployment_map
+from tetherlib.options import Options
 from tetherlib.parameters import effective_mass
 from tetherlib.parameters import length_ratio as length_ratio_of  # ε = L_f/(R_e + h)
 from .settings import log_bisect, scan_threshold
@@ -173,7 +175,8 @@ def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fractio
 
 def _checked(lp0, tension, length_ratio, mass_fraction, force):
     lp0, tension = check_pair(lp0, tension)
-    length_ratio, mass_fraction = check_gravity("exact", length_ratio, mass_fraction)
+    model = Options(gravity="exact", length_ratio=length_ratio, mass_fraction=mass_fraction, step_deg=None)
+    length_ratio, mass_fraction = model.length_ratio, model.mass_fraction
     if force not in FORCES:
         raise ValueError(f"force must be one of {', '.join(FORCES)}, got {force!r}")
     return lp0, tension, length_ratio, mass_fraction
@@ -305,7 +308,8 @@ def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True)
     Cached on disk (:mod:`tetherlib.cache`).  Returns (final_length, outcome), each of the grid's shape.
     """
     from tetherlib.core.grid import reduce_grid
-    from tetherlib.maps import attitude_grid, fold_holds
+    from tetherlib.maps import attitude_grid
+    from tetherlib.options import fold_holds
 
     angles = attitude_grid(step_deg)
     key = disk_cache.cache_key("rebound_map", lp0=float(lp0), tension=float(tension), step_deg=float(step_deg),

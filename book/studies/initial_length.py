@@ -9,7 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tetherlib._validation import check_array, check_tolerances
-from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS, deployment_map
+from tetherlib.maps import deployment_map
+from tetherlib.options import DEFAULT_ATOL, DEFAULT_RTOL, FORMULATIONS
 from .paper import SECTION_IV_LENGTH_M
 from .settings import check_configurations
 from .stored import cached_study

@@ -7,9 +7,7 @@ tolerances of the book's ladder are named here once.
 import math
 
 from tetherlib._validation import check_array, check_number
-from tetherlib.maps import (
-    FORMULATIONS,
-)
+from tetherlib.options import FORMULATIONS
 
 ODE45_RTOL = 1e-3
 """MATLAB ``ode45``'s default relative tolerance (RelTol)."""

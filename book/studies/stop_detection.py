@@ -15,22 +15,14 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 from tetherlib import cache as disk_cache
-from tetherlib._validation import check_array, check_attitude, check_number, check_step_deg, check_tolerances, check_whole
+from tetherlib._validation import check_array, check_attitude, check_number, check_tolerances, check_whole
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.equations import cartesian_from_spherical, rhs_cartesian
-from tetherlib.core.grid import reduce_grid
 from tetherlib.core.stepper import FULL
-from tetherlib.maps import (
-    DEFAULT_ATOL,
-    DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL,
-    DeploymentMap,
-    attitude_grid,
-    check_options,
-    check_pair,
-    deployment_map,
-    integrate_reduced,
-)
+from tetherlib._validation import check_pair
+from tetherlib.integration import integrate_reduced
+from tetherlib.maps import DeploymentMap, attitude_grid, deployment_map
+from tetherlib.options import DEFAULT_ATOL, DEFAULT_RTOL, Options
 from tetherlib.trajectory import trajectory
 from .settings import TIGHTEST_ATOL, TIGHTEST_RTOL, check_configurations, check_positive_finite
 
@@ -40,13 +32,11 @@ def check_samples(samples):
     return check_whole("samples", samples, 1, 10_000)
 
 
-def _sampled_maps(lp0, tension, step_deg, rtol, atol, samples, formulation, initial_length):
+def _sampled_maps(lp0, tension, options, samples):
     """Final length, outcome and steps of the sampled detector over the IP grid for each (lp0, tension)."""
-    angles = attitude_grid(step_deg)
-    reduced = reduce_grid(angles, angles)
-    final, outcome, steps = integrate_reduced(lp0.astype(float), tension.astype(float), np.zeros(lp0.size), reduced,
-                                              initial_length, rtol, atol, DEFAULT_MAX_STEPS,
-                                              formulation == "cartesian", samples)[:3]
+    angles = attitude_grid(options.step_deg)
+    reduced = options.reduced_grid()
+    final, outcome, steps = integrate_reduced(lp0, tension, reduced, options, samples)[:3]
     return angles, final[:, reduced.source], outcome[:, reduced.source], steps[:, reduced.source]
 
 
@@ -82,14 +72,12 @@ def sampled_stop_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT
     DeploymentMap
     """
     lp0, tension = check_pair(lp0, tension)
-    rtol, atol, initial_length, _, _, _ = check_options(rtol, atol, initial_length, DEFAULT_MAX_STEPS, 0.0,
-                                                         formulation)
+    options = Options(rtol=rtol, atol=atol, initial_length=initial_length, formulation=formulation, step_deg=step_deg)
     samples = check_samples(samples)
-    angles, final, outcome, steps = _sampled_maps(np.array([lp0]), np.array([tension]), check_step_deg(step_deg),
-                                                  rtol, atol, samples, formulation, initial_length)
+    angles, final, outcome, steps = _sampled_maps(np.array([lp0]), np.array([tension]), options, samples)
     return DeploymentMap(lp0=lp0, tension=tension, drag=0.0, pitch_deg=angles, roll_deg=angles,
-                         final_length=final[0], outcome=outcome[0], steps=steps[0], rtol=rtol, atol=atol,
-                         initial_length=initial_length)
+                         final_length=final[0], outcome=outcome[0], steps=steps[0], rtol=options.rtol,
+                         atol=options.atol, initial_length=options.initial_length)
 
 
 def sampled_stop_trajectory(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, samples=1,
@@ -204,10 +192,10 @@ def sampled_stop_study(lp0, tension, rtol, atol, samples=(1, 4), step_deg=5.0, f
     SampledStopStudy
     """
     lp0, tension = check_configurations(lp0, tension)
-    rtol, atol, _, _, _, _ = check_options(rtol, atol, INITIAL_LENGTH, DEFAULT_MAX_STEPS, 0.0, formulation)
+    options = Options(rtol=rtol, atol=atol, formulation=formulation, step_deg=step_deg)
+    rtol, atol, step_deg = options.rtol, options.atol, options.step_deg
     samples = np.array([check_samples(s) for s in np.atleast_1d(np.asarray(samples, dtype=object)).tolist()],
                        dtype=np.int64)
-    step_deg = check_step_deg(step_deg)
     reference_rtol, reference_atol = check_tolerances(reference_rtol, reference_atol)
     library = [deployment_map(a, b, step_deg, rtol, atol, formulation=formulation) for a, b in zip(lp0, tension)]
     tight = [deployment_map(a, b, step_deg, reference_rtol, reference_atol, formulation=formulation)
@@ -219,7 +207,7 @@ def sampled_stop_study(lp0, tension, rtol, atol, samples=(1, 4), step_deg=5.0, f
     changed = np.empty((lp0.size, samples.size), dtype=np.int64)
     flipped = np.empty((lp0.size, samples.size), dtype=np.int64)
     for k, n in enumerate(samples):
-        _, final, outcome, _ = _sampled_maps(lp0, tension, step_deg, rtol, atol, int(n), formulation, INITIAL_LENGTH)
+        _, final, outcome, _ = _sampled_maps(lp0, tension, options, int(n))
         ad[:, k] = 100.0 * final.mean(axis=(1, 2))
         full[:, k] = np.count_nonzero(outcome == FULL, axis=(1, 2))
         changed[:, k] = np.count_nonzero(np.abs(final - same) > 1e-6, axis=(1, 2))
@@ -455,17 +443,16 @@ def sampled_stop_grid(lp0_values, tension_values, rtol, atol, samples=1, step_de
     """
     lp0_values = check_array("lp0_values", lp0_values, 0.0, math.inf, low_open=True, high_open=True)
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
-    rtol, atol, _, _, _, _ = check_options(rtol, atol, INITIAL_LENGTH, DEFAULT_MAX_STEPS, 0.0, formulation)
+    options = Options(rtol=rtol, atol=atol, formulation=formulation, step_deg=step_deg)
+    rtol, atol, step_deg = options.rtol, options.atol, options.step_deg
     samples = check_samples(samples)
-    step_deg = check_step_deg(step_deg)
     count = attitude_grid(step_deg).size ** 2
     key = disk_cache.cache_key("sampled_stop_grid", lp0=lp0_values, tension=tension_values, rtol=rtol, atol=atol,
                                samples=samples, step_deg=step_deg, formulation=formulation)
     stored = disk_cache.load(key) if cache else None
     if stored is None:
         tension_grid, lp0_grid = np.meshgrid(tension_values, lp0_values, indexing="ij")
-        _, final, outcome, _ = _sampled_maps(lp0_grid.ravel(), tension_grid.ravel(), step_deg, rtol, atol,
-                                             samples, formulation, INITIAL_LENGTH)
+        _, final, outcome, _ = _sampled_maps(lp0_grid.ravel(), tension_grid.ravel(), options, samples)
         stored = {"average_deployment": (100.0 * final.mean(axis=(1, 2))).reshape(tension_grid.shape),
                   "full_count": np.count_nonzero(outcome == FULL, axis=(1, 2)).reshape(tension_grid.shape)}
         if cache:

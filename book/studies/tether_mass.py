@@ -15,9 +15,10 @@ import numpy as np
 
 from tetherlib import cache as disk_cache
 from tetherlib.core.constants import INITIAL_LENGTH
-from tetherlib.core.grid import reduce_grid
 from tetherlib.core.stepper import FULL
-from tetherlib.maps import attitude_grid, deployment_map, integrate_reduced
+from tetherlib.integration import integrate_reduced
+from tetherlib.maps import deployment_map
+from tetherlib.options import Options
 from . import elastic_tether
 from .full_physics import PAPER_ALTITUDE_M, PAPER_LENGTH_M, paper_body_masses, paper_missions
 from .settings import least_passing, scan_threshold
@@ -80,12 +81,11 @@ def mass_thresholds(step_deg, refinements=6, low=1e-4, high=1.0, scan=13):
 
 def arrival_speed_map(mission, step_deg, tether_mass_ratio=0.0):
     """L̃′ at full deployment per IP (NaN where the run stops), rows θ₀, columns φ₀."""
-    angles = attitude_grid(step_deg)
-    reduced = reduce_grid(angles, angles)
     mu = float(tether_mass_ratio)
-    run = integrate_reduced(np.array([mission["lp0"]]), np.array([mission["tension"]]), np.zeros(1), reduced,
-                            INITIAL_LENGTH, 1e-10, 1e-12, 100_000, True, 0, None,
-                            mission["mass_fraction"] if mu else None, tether_mass=mu)
+    options = Options(rtol=1e-10, atol=1e-12, initial_length=INITIAL_LENGTH, max_steps=100_000, step_deg=step_deg,
+                      tether_mass_ratio=mu, mass_fraction=mission["mass_fraction"] if mu else None)
+    reduced = options.reduced_grid()
+    run = integrate_reduced(np.array([mission["lp0"]]), np.array([mission["tension"]]), reduced, options)
     state = run.end_state[0]
     rate = np.einsum("ij,ij->i", state[:, :3], state[:, 3:]) / np.linalg.norm(state[:, :3], axis=1)
     rate = np.where(run.outcome[0] == FULL, rate, np.nan)

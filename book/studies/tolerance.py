@@ -14,10 +14,8 @@ import numpy as np
 from tetherlib._validation import check_array, check_number, check_step_deg, check_tolerances, check_whole
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.stepper import FULL
-from tetherlib.maps import (
-    FORMULATIONS,
-    deployment_map,
-)
+from tetherlib.maps import deployment_map
+from tetherlib.options import FORMULATIONS
 from .settings import ODE45_RTOL, TIGHTEST_ATOL, TIGHTEST_RTOL, check_configurations, check_formulations
 from .stop_detection import check_samples, sampled_stop_map
 from .stored import cached_study
