@@ -578,3 +578,17 @@ def test_a_numba_cache_that_cannot_be_written_is_a_warning_and_the_run_goes_on(t
     assert len(lines) == 1 and "numba's cache cannot be written" in lines[0] and "No space left" in lines[0], done.stderr
     want = tetherlib.deployment_map(1.0, 1.0, step_deg=45)
     assert strict(done.stdout)["average_deployment"] == pytest.approx(want.average_deployment, abs=0)
+
+
+@pytest.mark.parametrize("threads", ["0", "-1", "abc", "", "2.5"])
+def test_a_bad_numba_thread_count_is_one_line_not_a_traceback(threads):
+    """numba reads NUMBA_NUM_THREADS at its import (0 or less: a traceback; not a number: a long warning): tetherlib
+    checks it first. The CLI says so in one line (exit 2); Python raises a one-line ValueError at the first call."""
+    env = dict(os.environ, NUMBA_NUM_THREADS=threads)
+    done = run_process(MAP, env=env)
+    assert_one_line(done.returncode, done.stderr, "map", ["NUMBA_NUM_THREADS", repr(threads)])
+    python = subprocess.run([sys.executable, "-c", "import tetherlib\ntry:\n    tetherlib.deployment_map(1.0, 1.0)\n"
+                             "except ValueError as error:\n    print(error)"], env=env, capture_output=True, text=True,
+                            timeout=300)
+    assert python.returncode == 0 and python.stderr == "", python.stderr
+    assert "NUMBA_NUM_THREADS must be a whole number" in python.stdout and repr(threads) in python.stdout

@@ -1,7 +1,6 @@
 """Command line: ``tetherlib map | predict | sweep | design`` (also ``python -m tetherlib``)."""
 
 import argparse
-import contextlib
 import json
 import math
 import os
@@ -11,7 +10,7 @@ import warnings
 
 import numpy as np
 
-from . import __version__
+from . import __version__, _environment
 from ._validation import (
     check_altitude,
     check_nonnegative,
@@ -21,6 +20,7 @@ from ._validation import (
     check_range,
     check_tether_length,
 )
+from .core._numba import compiles_announced
 from .core.constants import INITIAL_LENGTH
 from .maps import compute_map
 from .options import (
@@ -452,6 +452,9 @@ def main(argv=None):
     argv = _join_negative_values(parser, list(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
     prefix = f"tetherlib {args.command}"
+    if _environment.PROBLEM is not None:
+        print(f"{prefix}: error: {_environment.PROBLEM}", file=sys.stderr)
+        return 2
     if sys.stdout is None:  # `tetherlib ... >&-`: say so before any work, as cat and ls do
         print(f"{prefix}: error: cannot write the output: standard output is closed", file=sys.stderr)
         return 1
@@ -511,24 +514,9 @@ COMPILING = "compiling kernels (first run only)"
 """Said on stderr when numba finds no compiled kernel in its on-disk cache."""
 
 
-@contextlib.contextmanager
 def _announce_compiling():
-    """Say :data:`COMPILING` once on stderr if numba compiles a kernel (a cold cache) inside the block."""
-    from numba.core import event
-
-    class Announce(event.Listener):
-        said = False
-
-        def on_start(self, event):
-            if not self.said:
-                self.said = True
-                print(COMPILING, file=sys.stderr, flush=True)
-
-        def on_end(self, event):
-            pass
-
-    with event.install_listener("numba:compile", Announce()):
-        yield
+    """A context in which :data:`COMPILING` is said once on stderr if numba compiles a kernel (a cold cache)."""
+    return compiles_announced(lambda: print(COMPILING, file=sys.stderr, flush=True))
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from ._validation import (
     check_tolerances,
     check_whole,
 )
+from ._environment import check_environment
 from .core.constants import INITIAL_LENGTH
 from .core.equations import EXACT, LINEAR, MASSIVE, SPHERICAL
 from .core.grid import attitude_angles, reduce_grid
@@ -103,6 +104,7 @@ class Options:
     engine: str = "cpu"
 
     def __post_init__(self):
+        check_environment()
         rtol, atol = check_tolerances(self.rtol, self.atol)
         values = dict(rtol=rtol, atol=atol, initial_length=check_initial_length(self.initial_length),
                       max_steps=check_whole("max_steps", self.max_steps, 10, 10**8),
