@@ -12,14 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from tetherlib._validation import check_array, check_step_deg, check_tolerances, check_whole
+from tetherlib._validation import check_array, check_positive, check_step_deg, check_tolerances, check_whole
 from tetherlib.core.stepper import FULL
 from tetherlib.maps import (
     DEFAULT_ATOL,
     DEFAULT_RTOL,
     deployment_map,
 )
-from .settings import check_configurations, check_positive_finite
+from .settings import check_configurations
 from .stored import cached_study
 
 
@@ -163,7 +163,7 @@ def richardson(values, steps, order):
         raise ValueError(f"values and steps must have the same length >= 2, got {values.size} and {steps.size}")
     if np.any(np.diff(steps) >= 0):
         raise ValueError("steps must be strictly decreasing")
-    order = check_positive_finite("order", order)
+    order = check_positive("order", order)
     h1, h2 = steps[-2] ** order, steps[-1] ** order
     return float(values[-1] + (values[-1] - values[-2]) * h2 / (h1 - h2))
 

@@ -5,13 +5,8 @@ with every parameter it takes, so a bad value fails there with the library's
 one-line ``ValueError`` instead of deep inside a computation.
 """
 
-import math
-
-from tetherlib._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
-
-
-def _at_least_zero(name, value):
-    return check_number(name, value, 0.0, math.inf, high_open=True)
+from tetherlib._validation import (check_nonnegative, check_number, check_positive, check_step_deg, check_tolerances,
+                                   check_whole)
 
 
 def _whole(low, high):
@@ -32,14 +27,14 @@ RULES = {
     "grid_points": _whole(2, 60),
     "points": _whole(2, 40),
     "samples": _whole(10, 10**7),
-    "altitude_km": _at_least_zero,
+    "altitude_km": check_nonnegative,
     "length_km": check_positive,
-    "tension_mN": _at_least_zero,
+    "tension_mN": check_nonnegative,
     "mass_kg": check_positive,
     "speed_mps": check_positive,
     "lp0": check_positive,
-    "tension": _at_least_zero,
-    "drag": _at_least_zero,
+    "tension": check_nonnegative,
+    "drag": check_nonnegative,
     "pitch_deg": _angle,
     "roll_deg": _angle,
     "sigma_deg": lambda name, value: check_number(name, value, 0.0, 90.0, low_open=True),

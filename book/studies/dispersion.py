@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special, stats
 
-from tetherlib._validation import check_array, check_number, check_whole
+from tetherlib._validation import check_array, check_choice, check_fraction, check_number, check_whole
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.stepper import FAILED, FULL
 from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deploy_attitudes
@@ -61,10 +61,8 @@ MAX_SAMPLES = 10**7
 
 
 def _check_distribution(distribution, sigma_deg, bounds):
-    if distribution not in DISTRIBUTIONS:
-        raise ValueError(f"distribution must be one of {', '.join(DISTRIBUTIONS)}, got {distribution!r}")
-    if bounds not in BOUNDS:
-        raise ValueError(f"bounds must be one of {', '.join(BOUNDS)}, got {bounds!r}")
+    check_choice("distribution", distribution, DISTRIBUTIONS)
+    check_choice("bounds", bounds, BOUNDS)
     if distribution == "gaussian":
         return check_number("sigma_deg", sigma_deg, 0.0, MAX_SIGMA_DEG, low_open=True)
     if sigma_deg is not None:
@@ -74,7 +72,7 @@ def _check_distribution(distribution, sigma_deg, bounds):
 
 
 def _check_confidence(confidence):
-    return check_number("confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    return check_fraction("confidence", confidence)
 
 
 def fold_attitudes(pitch_deg, roll_deg):

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from tetherlib._validation import check_array, check_number, check_positive
+from tetherlib._validation import check_array, check_fraction, check_nonnegative, check_number, check_positive
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.equations import jacobi_integral
 from tetherlib.maps import DEFAULT_ATOL, DEFAULT_RTOL, deployment_map
@@ -76,10 +76,8 @@ def _g(x):
 
 
 def _check_polar(tension, drag, initial_length):
-    tension = check_number("tension", tension, 0.0, math.inf, high_open=True)
-    drag = check_number("drag", drag, 0.0, math.inf, high_open=True)
-    initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
-    return tension, drag, initial_length
+    return check_nonnegative("tension", tension), check_nonnegative("drag", drag), check_fraction("initial_length",
+                                                                                                    initial_length)
 
 
 def polar_speed_squared(length, lp0, tension, drag, initial_length=INITIAL_LENGTH):

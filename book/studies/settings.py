@@ -6,7 +6,7 @@ tolerances of the book's ladder are named here once.
 
 import math
 
-from tetherlib._validation import check_array, check_number
+from tetherlib._validation import check_array, check_same_length
 from tetherlib.options import FORMULATIONS
 
 ODE45_RTOL = 1e-3
@@ -34,11 +34,6 @@ TRANSITION_POINTS = ((0.2, 0.1), (1.1, 0.8), (2.0, 2.0), (10.0, 50.0))
 from its low-left to its high-right end."""
 
 
-def check_positive_finite(name, value):
-    """A finite number > 0 (one-line ValueError otherwise)."""
-    return check_number(name, value, 0.0, math.inf, low_open=True, high_open=True)
-
-
 def check_formulations(formulations):
     """A non-empty tuple of :data:`tetherlib.maps.FORMULATIONS` names (one name alone is a tuple of one)."""
     if isinstance(formulations, str):
@@ -54,9 +49,7 @@ def check_configurations(lp0, tension):
     """``lp0`` (finite, > 0) and ``tension`` (finite, >= 0) as float arrays of the same length."""
     lp0 = check_array("lp0", lp0, 0.0, math.inf, low_open=True, high_open=True)
     tension = check_array("tension", tension, 0.0, math.inf, high_open=True)
-    if lp0.size != tension.size:
-        raise ValueError(f"lp0 and tension must have the same length, got {lp0.size} and {tension.size}")
-    return lp0, tension
+    return check_same_length(("lp0", "tension"), lp0, tension)
 
 
 def least_passing(passes, low, high, close_enough):

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 from tetherlib import cache as disk_cache
-from tetherlib._validation import check_array, check_attitude, check_number, check_tolerances, check_whole
+from tetherlib._validation import check_array, check_attitude, check_number, check_positive, check_tolerances, check_whole
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.equations import cartesian_from_spherical, rhs_cartesian
 from tetherlib.core.stepper import FULL
@@ -24,7 +24,7 @@ from tetherlib.integration import integrate_reduced
 from tetherlib.maps import DeploymentMap, attitude_grid, deployment_map
 from tetherlib.options import DEFAULT_ATOL, DEFAULT_RTOL, Options
 from tetherlib.trajectory import trajectory
-from .settings import TIGHTEST_ATOL, TIGHTEST_RTOL, check_configurations, check_positive_finite
+from .settings import TIGHTEST_ATOL, TIGHTEST_RTOL, check_configurations
 
 
 def check_samples(samples):
@@ -351,9 +351,9 @@ def stop_window(lp0, tension, pitch_deg, roll_deg, end_time=6.0, samples=4001, m
     """
     lp0, tension = check_pair(lp0, tension)
     pitch_deg, roll_deg = check_attitude(pitch_deg, roll_deg)
-    end_time = check_positive_finite("end_time", end_time)
+    end_time = check_positive("end_time", end_time)
     samples = check_whole("samples", samples, 10, 10**7)
-    max_step = check_positive_finite("max_step", max_step)
+    max_step = check_positive("max_step", max_step)
     initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
     state = cartesian_from_spherical((initial_length, lp0, math.radians(pitch_deg), 0.0,
                                       math.radians(roll_deg), 0.0))
@@ -521,8 +521,8 @@ def closest_approach(lp0, tension, pitch_deg, roll_deg, end_time=100.0, max_step
     """
     lp0, tension = check_pair(lp0, tension)
     pitch_deg, roll_deg = check_attitude(pitch_deg, roll_deg)
-    end_time = check_positive_finite("end_time", end_time)
-    max_step = check_positive_finite("max_step", max_step)
+    end_time = check_positive("end_time", end_time)
+    max_step = check_positive("max_step", max_step)
     initial_length = check_number("initial_length", initial_length, 0.0, 1.0, low_open=True, high_open=True)
     state = cartesian_from_spherical((initial_length, lp0, math.radians(pitch_deg), 0.0,
                                       math.radians(roll_deg), 0.0))
