@@ -8,14 +8,17 @@ Two floors, each importing only from the floor below it:
   nothing else of tetherlib; other engines compile from it (on a GPU:
   :mod:`tetherlib.core.cuda`, the ``cuda`` extra).
 * the library, at the package top — the validated public API a mission designer
-  imports: nondimensional parameters (:mod:`~tetherlib.parameters`), maps
-  (:mod:`~tetherlib.maps`), trajectories (:mod:`~tetherlib.trajectory`), sweeps
+  imports.  Every entry point checks its inputs once, into one
+  :class:`~tetherlib.options.Options` value (tolerances, formulation, model, grid,
+  engine; the validators are :mod:`~tetherlib._validation`), and integrates through
+  :mod:`~tetherlib.integration`: nondimensional parameters (:mod:`~tetherlib.parameters`), maps
+  (:mod:`~tetherlib.maps`, their end attitudes :mod:`~tetherlib.end_attitude`), trajectories (:mod:`~tetherlib.trajectory`), sweeps
   and their cache (:mod:`~tetherlib.sweeps`, :mod:`~tetherlib.cache`; on a Dask
   cluster: :mod:`~tetherlib.distributed`, the ``distributed`` extra), the
   full-deployment law (:mod:`~tetherlib.full_deployment`), the design tool
   (:mod:`~tetherlib.design`), plotting (:mod:`~tetherlib.plotting`), the
   explorer widget (:mod:`~tetherlib.explorer`, the ``widgets`` extra) and the CLI
-  (:mod:`~tetherlib.cli`).
+  (:mod:`~tetherlib.cli`, what it prints: :mod:`~tetherlib.report`).
 
 The generators behind the book's chapters are the book's, not the package's: the
 ``studies`` package in ``book/studies`` of the repository, which imports tetherlib
