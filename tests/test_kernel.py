@@ -99,7 +99,11 @@ def test_the_compiled_stepper_is_its_python_source_bit_for_bit():
     max as kernels) against the very source run by CPython (``NUMBA_DISABLE_JIT=1``, in a process of its own)."""
     python = subprocess.run([sys.executable, "-c", STEPPER_RUNS + "import json; print(json.dumps(stepper_runs()))"],
                             env=dict(os.environ, NUMBA_DISABLE_JIT="1"), capture_output=True, text=True, check=True)
-    want = json.loads(python.stdout)
+    assert_the_runs_of_this_process(json.loads(python.stdout))
+
+
+def assert_the_runs_of_this_process(want):
+    """``want``, the :data:`STEPPER_RUNS` of another process, equal to this process's, bit for bit."""
     namespace = {}
     exec(STEPPER_RUNS, namespace)
     got = namespace["stepper_runs"]()
@@ -174,12 +178,7 @@ def test_where_numba_lacks_what_kernels_need_they_are_plain_njit_functions_with_
                            check=True)
     inline, reason, jitted, want = json.loads(plain.stdout)
     assert not inline and reason == "numba's compiler.compile_internal takes other arguments" and jitted
-    namespace = {}
-    exec(STEPPER_RUNS, namespace)
-    got = namespace["stepper_runs"]()
-    assert got.keys() == want.keys() and len(got) == 8
-    for name in want:
-        assert got[name] == want[name], name
+    assert_the_runs_of_this_process(want)
 
 
 def test_numbas_internals_are_found_here():
