@@ -11,6 +11,7 @@ key (:attr:`Options.settings`).
 
 from dataclasses import dataclass
 
+from ._environment import check_environment
 from ._validation import (
     check_choice,
     check_fraction,
@@ -23,7 +24,6 @@ from ._validation import (
     check_tolerances,
     check_whole,
 )
-from ._environment import check_environment
 from .core.constants import INITIAL_LENGTH
 from .core.equations import EXACT, LINEAR, MASSIVE, SPHERICAL
 from .core.grid import attitude_angles, reduce_grid
