@@ -6,6 +6,7 @@ process itself (closed stdout, /dev/full, Ctrl-C, permissions, standard input), 
 Grids are tiny (``--step-deg 45``: 5 x 5 attitudes).
 """
 
+import contextlib
 import json
 import math
 import os
@@ -420,3 +421,316 @@ def test_local_cluster_from_standard_input_says_it_needs_a_script_file(tmp_path)
                                      "--scheduler-timeout", "1", "--no-cache"))
     assert_one_line(cli_out.returncode, cli_out.stderr, "sweep", ["--scheduler", "did not answer",
                                                                   "--scheduler-timeout=1"])
+
+
+# --------------------------------------------------------------------------------------------
+# Schedulers, second pass (issue 31): every address checked up front, nothing hangs, a cluster that
+# goes away is one line and keeps what was finished, SIGTERM leaves no leaked semaphores
+# --------------------------------------------------------------------------------------------
+
+SCHEDULER_CASES = [
+    # address, fragments of the one line (after "--scheduler 'ADDRESS'" or "--scheduler must be")
+    ("ucx://x", ["--scheduler 'ucx://x'", "distributed-ucxx", "not installed"]),
+    ("tls://localhost:1", ["--scheduler 'tls://localhost:1'", "TLS settings", "CA_FILE", "not set"]),
+    ("tcp://localhost:notaport", ["--scheduler 'tcp://localhost:notaport'", "port must be a whole number in "
+                                  "[1, 65535], got 'notaport'"]),
+    ("tcp://localhost:0", ["port must be a whole number in [1, 65535], got '0'"]),
+    ("tcp://localhost:65536", ["port must be a whole number in [1, 65535], got '65536'"]),
+    ("tcp://localhost:+1", ["got '+1'"]),
+    ("tcp://localhost", ["--scheduler 'tcp://localhost' has no port", "'tcp://localhost:8786'"]),
+    ("tcp://:8786", ["the host must be a name or an IP address, got ''"]),
+    ("tcp://a b:8786", ["the host must be a name or an IP address, got 'a b'"]),
+    ("tcp://::1:8786", ["IPv6 address goes in brackets", "'tcp://[::1]:8786'"]),
+    ("inproc://x", ["--scheduler 'inproc://x'", "only inside the Python process that made it"]),
+    ("inproc://127.0.0.1/1/1", ["only inside the Python process that made it"]),
+    ("http://x", ["--scheduler must be 'local:N'", "got 'http://x'", "unknown scheme 'http'", "dashboard"]),
+    ("gopher://x:70", ["unknown scheme 'gopher'"]),
+    ("localhost:8786", ["--scheduler must be", "did you mean 'tcp://localhost:8786'?"]),
+    ("local:0", ["--scheduler 'local:N' needs a whole number of workers N in [1, 1024], got 'local:0'"]),
+    ("x" * 500, ["--scheduler must be", "(500 characters)"]),
+]
+
+
+@pytest.mark.parametrize("address, fragments", SCHEDULER_CASES, ids=[c[0][:30] for c in SCHEDULER_CASES])
+def test_bad_scheduler_address_is_one_line_naming_the_option(address, fragments, capsys, tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("DASK_DISTRIBUTED__COMM__TLS__CA_FILE", raising=False)
+    code, out, err = cli_in_this_process(sweep_args(tmp_path / "x.npz", "--scheduler", address, "--no-cache"), capsys)
+    assert_one_line(code, err, "sweep", fragments)
+    assert out == "" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("address, match", [
+    ("http://x", r"^scheduler must be 'local:N' .* got 'http://x': unknown scheme"),
+    ("tcp://localhost:notaport", r"^scheduler 'tcp://localhost:notaport': the port must be a whole number"),
+    ("inproc://x", r"^scheduler 'inproc://x': an inproc:// address exists only inside"),
+    ("ucx://x:1", r"^scheduler 'ucx://x:1': the ucx:// protocol needs the package distributed-ucxx"),
+])
+def test_scheduler_is_checked_when_every_chunk_is_cached(address, match, cache_dir):
+    pytest.importorskip("distributed")
+    first = tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False)
+    assert first.chunks_computed == 1
+    with pytest.raises(ValueError, match=match) as error:
+        tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, scheduler=address)
+    assert "\n" not in str(error.value)
+
+
+@contextlib.contextmanager
+def _loopback_server(kind, seconds=60):
+    """A server on a free port of 127.0.0.1 that never answers as Dask does: ``silent`` accepts connections and
+    says nothing, ``http`` is Python's HTTP server (as Dask's dashboard on 8787 would be).  Yields the port;
+    stopped when the block ends, or by itself after ``seconds``."""
+    import http.server
+    import socket
+    import threading
+
+    if kind == "http":
+        class Quiet(http.server.SimpleHTTPRequestHandler):
+            def log_message(self, *args):
+                pass
+
+        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
+        server.daemon_threads = True
+        thread = threading.Thread(target=server.serve_forever, daemon=True)
+        thread.start()
+        stop = threading.Timer(seconds, server.shutdown)
+        stop.daemon = True
+        stop.start()
+        try:
+            yield server.server_address[1]
+        finally:
+            stop.cancel()
+            server.shutdown()
+            server.server_close()
+        return
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(16)
+    listener.settimeout(0.2)
+    done = threading.Event()
+    accepted = []
+
+    def accept():
+        end = time.monotonic() + seconds
+        while not done.is_set() and time.monotonic() < end:
+            try:
+                accepted.append(listener.accept()[0])
+            except OSError:
+                pass
+
+    thread = threading.Thread(target=accept, daemon=True)
+    thread.start()
+    try:
+        yield listener.getsockname()[1]
+    finally:
+        done.set()
+        thread.join(5)
+        for connection in accepted:
+            connection.close()
+        listener.close()
+
+
+@pytest.mark.parametrize("kind", ["silent", "http"])
+def test_a_port_that_does_not_answer_the_dask_handshake_is_one_line_within_the_timeout(kind, tmp_path):
+    pytest.importorskip("distributed")
+    with _loopback_server(kind) as port:
+        start = time.monotonic()
+        try:
+            out = subprocess.run([sys.executable, "-m", "tetherlib", *sweep_args(
+                tmp_path / "x.npz", "--scheduler", f"tcp://127.0.0.1:{port}", "--scheduler-timeout", "2",
+                "--no-cache")], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"a {kind} server on the port: still running after 60 s")
+        elapsed = time.monotonic() - start
+    assert_one_line(out.returncode, out.stderr, "sweep", [
+        f"--scheduler 'tcp://127.0.0.1:{port}' accepted the connection but did not answer Dask's handshake "
+        "within --scheduler-timeout=2 s", "8786"])
+    assert elapsed < 2 + 20, elapsed  # the timeout, an interpreter's start and Dask's import on a loaded machine
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_the_python_api_bounds_the_handshake_too():
+    pytest.importorskip("distributed")
+    code = ("import sys, time, tetherlib\nstart = time.monotonic()\ntry:\n"
+            "    tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, cache=False, "
+            "scheduler=sys.argv[1], scheduler_timeout=1)\n"
+            "except ConnectionError as error:\n    print(round(time.monotonic() - start, 1), error)\n")
+    with _loopback_server("silent") as port:
+        out = subprocess.run([sys.executable, "-c", code, f"tcp://127.0.0.1:{port}"], capture_output=True,
+                             text=True, timeout=60)
+    assert out.returncode == 0 and out.stderr == "", out.stderr
+    seconds, message = out.stdout.split(" ", 1)
+    assert float(seconds) < 1 + 5, out.stdout
+    assert message.startswith(f"scheduler 'tcp://127.0.0.1:{port}' accepted the connection but did not answer "
+                              "Dask's handshake within scheduler_timeout=1 s"), message
+
+
+CLUSTER_SWEEP = ["sweep", "--lp0", "0.3:5:24:log", "--tension", "0.2:6:10:log", "--step-deg", "30",
+                 "--chunk-pairs", "1", "--quiet", "--json"]
+CLUSTER_CHUNKS = 240
+
+
+@contextlib.contextmanager
+def _dask_cluster(tmp_path, workers=1):
+    """A real ``dask scheduler`` and ``dask worker`` processes on 127.0.0.1, each in its own process group,
+    killed when the block ends (and stopping by themselves after two minutes idle or alone).
+    Yields ``(address, scheduler process, [worker processes])``."""
+    import json as json_module
+
+    file = tmp_path / "scheduler.json"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", "0", "--no-dashboard", "--scheduler-file", str(file),
+                                  "--idle-timeout", "120"], **quiet)
+    processes = [scheduler]
+    try:
+        deadline = time.monotonic() + 60
+        while not file.exists() and time.monotonic() < deadline and scheduler.poll() is None:
+            time.sleep(0.05)
+        time.sleep(0.2)  # written whole
+        address = json_module.loads(file.read_text())["address"]
+        worker_processes = [subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--no-dashboard",
+             "--host", "127.0.0.1", "--death-timeout", "60"], **quiet) for _ in range(workers)]
+        processes += worker_processes
+        yield address, scheduler, worker_processes
+    finally:
+        for process in processes:
+            with contextlib.suppress(OSError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait(timeout=30)
+
+
+def _uninterrupted_cluster_sweep():
+    return tetherlib.sweep(tetherlib.log_values(0.3, 5, 24), tetherlib.log_values(0.2, 6, 10), step_deg=30,
+                           progress=False, cache=False)
+
+
+def _assert_resumes_bit_for_bit(argv, env, cache_dir, out):
+    cached = len(list(cache_dir.glob("*.npz")))
+    assert 3 <= cached < CLUSTER_CHUNKS, "the sweep was not interrupted part-way: make it longer"
+    again = run_process(argv, env=env)  # resumed in this machine's process, no scheduler
+    assert again.returncode == 0, again.stderr
+    report = strict(again.stdout)
+    assert (report["chunks_computed"], report["chunks_reused"]) == (CLUSTER_CHUNKS - cached, cached)
+    resumed, uninterrupted = tetherlib.Sweep.from_npz(out), _uninterrupted_cluster_sweep()
+    for name in ("average_deployment", "full_deployment", "failed_count", "mean_steps"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(uninterrupted, name), err_msg=name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("victim, fragments", [
+    ("scheduler", ["went away after", f"of {CLUSTER_CHUNKS} chunks had finished"]),
+    ("worker", ["has had no worker for 3 s, after", f"of {CLUSTER_CHUNKS} chunks had finished",
+                "DASK_DISTRIBUTED__SCHEDULER__NO_WORKERS_TIMEOUT"]),
+])
+def test_a_cluster_that_goes_away_mid_sweep_is_one_line_and_the_sweep_resumes(victim, fragments, tmp_path):
+    pytest.importorskip("distributed")
+    cache_dir = tmp_path / "cache"
+    out = tmp_path / "maps.npz"
+    env = dict(os.environ, TETHERLIB_CACHE_DIR=str(cache_dir))
+    with _dask_cluster(tmp_path) as (address, scheduler, workers):
+        argv = CLUSTER_SWEEP + ["--out", str(out)]
+        # Dask's own setting, for the sweep only (the scheduler keeps waiting for workers, as by default).
+        sweep_env = dict(env, DASK_DISTRIBUTED__SCHEDULER__NO_WORKERS_TIMEOUT="3s")
+        process = subprocess.Popen([sys.executable, "-m", "tetherlib", *argv, "--scheduler", address,
+                                    "--scheduler-timeout", "3"], env=sweep_env, stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 240
+            while len(list(cache_dir.glob("*.npz"))) < 3 and process.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.005)
+            os.killpg((scheduler if victim == "scheduler" else workers[0]).pid, signal.SIGKILL)
+            killed = time.monotonic()
+            _, stderr = process.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"the sweep still waited 60 s after its {victim} was killed")
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+    assert time.monotonic() - killed < 30
+    assert_one_line(process.returncode, stderr, "sweep", [f"--scheduler {address!r}", *fragments])
+    assert not out.exists()
+    _assert_resumes_bit_for_bit(argv, env, cache_dir, out)
+
+
+@pytest.mark.slow
+def test_a_scheduler_without_workers_is_one_line_after_the_no_workers_timeout(tmp_path):
+    pytest.importorskip("distributed")
+    with _dask_cluster(tmp_path, workers=0) as (address, _, _):
+        env = dict(os.environ, TETHERLIB_CACHE_DIR=str(tmp_path / "cache"),
+                   DASK_DISTRIBUTED__SCHEDULER__NO_WORKERS_TIMEOUT="2s")
+        out = subprocess.run([sys.executable, "-m", "tetherlib", *sweep_args(tmp_path / "x.npz", "--scheduler",
+                                                                             address)],
+                             env=env, capture_output=True, text=True, timeout=120)
+    assert_one_line(out.returncode, out.stderr, "sweep", [f"--scheduler {address!r} has had no worker for 2 s, "
+                                                          "after 0 of 1 chunks had finished"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("target", ["the process", "its process group"])
+def test_sigterm_during_a_local_cluster_sweep_leaves_no_leaked_semaphores(target, tmp_path):
+    pytest.importorskip("distributed")
+    cache_dir = tmp_path / "cache"
+    out = tmp_path / "maps.npz"
+    env = dict(os.environ, TETHERLIB_CACHE_DIR=str(cache_dir))
+    argv = CLUSTER_SWEEP + ["--out", str(out)]
+    process = subprocess.Popen([sys.executable, "-m", "tetherlib", *argv, "--scheduler", "local:2"], env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while len(list(cache_dir.glob("*.npz"))) < 3 and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        if target == "the process":  # as `timeout`, `kill` and a batch system's time limit do
+            process.terminate()
+        else:
+            os.killpg(process.pid, signal.SIGTERM)
+        _, stderr = process.communicate(timeout=120)
+        time.sleep(1)  # multiprocessing's resource tracker reports after the last process has gone
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+        with contextlib.suppress(OSError):
+            os.killpg(process.pid, signal.SIGKILL)
+    assert process.returncode == -signal.SIGTERM, stderr  # it still ends by SIGTERM, once the cluster is closed
+    assert "leaked" not in stderr and stderr == "", stderr
+    _assert_resumes_bit_for_bit(argv, env, cache_dir, out)
+
+
+@pytest.fixture(scope="module")
+def one_worker_client():
+    """A LocalCluster of one worker process whose tasks are given up after the first worker death."""
+    distributed = pytest.importorskip("distributed")
+    import dask.config
+
+    from tetherlib.distributed import LOCAL_QUIET
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, **LOCAL_QUIET) as cluster, \
+            distributed.Client(cluster) as client:
+        yield client
+
+
+def test_a_task_whose_worker_dies_is_one_line(one_worker_client):
+    from tetherlib.distributed import run_tasks
+
+    results = []
+    with pytest.raises(ConnectionError, match=r"^scheduler \(a distributed.Client of 'tcp://127\.0\.0\.1:\d+'\): "
+                                              r"chunk 0 was given up after the worker running it died 1 time "
+                                              r"\(out of memory\? killed\?") as error:
+        run_tasks(one_worker_client, os._exit, ([3],), lambda i, value: results.append(i), names=["die"])
+    assert "\n" not in str(error.value) and results == []
+    # The cluster is still usable: its nanny started a new worker.
+    assert one_worker_client.submit(sum, [1, 2]).result(timeout=60) == 3
+
+
+def test_a_closed_client_is_refused_up_front(one_worker_client):
+    import distributed
+
+    client = distributed.Client(one_worker_client.scheduler.address, set_as_default=False)
+    client.close()
+    with pytest.raises(ValueError, match=r"^scheduler is a distributed.Client that is closed: give an open one$"):
+        tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, cache=False, scheduler=client)

@@ -612,9 +612,10 @@ def _raise_task_error(distributed, error_info, chunk, where, done, total, grace)
     none) as one line."""
     _, error, traceback = error_info
     if isinstance(error, distributed.KilledWorker):
+        deaths = error.allowed_failures + 1
         raise ConnectionError(
-            f"{where}: the workers running chunk {chunk} died {error.allowed_failures + 1} times (out of memory? "
-            "killed?), so Dask gave it up (DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES"
+            f"{where}: chunk {chunk} was given up after the worker running it died {deaths} "
+            f"time{'s' if deaths > 1 else ''} (out of memory? killed?; DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES"
             f"={error.allowed_failures}); {done} of {total} chunks had finished") from None
     if type(error).__name__ in ("NoWorkerError", "NoValidWorkerError"):
         raise _no_workers(where, getattr(error, "timeout", grace or 0.0), "had no worker", done, total) from None
