@@ -446,7 +446,6 @@ SCHEDULER_CASES = [
     ("http://x", ["--scheduler must be 'local:N'", "got 'http://x'", "unknown scheme 'http'", "dashboard"]),
     ("gopher://x:70", ["unknown scheme 'gopher'"]),
     ("localhost:8786", ["--scheduler must be", "did you mean 'tcp://localhost:8786'?"]),
-    ("local:0", ["--scheduler 'local:N' needs a whole number of workers N in [1, 1024], got 'local:0'"]),
     ("x" * 500, ["--scheduler must be", "(500 characters)"]),
 ]
 

@@ -5,10 +5,21 @@
 * ``"local:N"`` — a ``distributed.LocalCluster`` of N worker processes on this
   machine (one task at a time each; numba's prange in a worker gets
   ``NUMBA_NUM_THREADS // N`` threads), started for the call and closed after it;
-* an address such as ``"tcp://host:8786"`` (any scheme distributed knows) — a
-  running scheduler: ``dask scheduler`` plus ``dask worker`` processes, or a
-  cluster from dask-jobqueue (SLURM, PBS, ...); see the README;
+* an address ``"scheme://host:port"`` such as ``"tcp://host:8786"`` — a running
+  scheduler: ``dask scheduler`` plus ``dask worker`` processes, or a cluster from
+  dask-jobqueue (SLURM, PBS, ...); see the README.  Schemes: tcp, tls (with Dask's
+  TLS settings), ws, wss, and ucx with the package distributed-ucxx; checked whole
+  before any work (:func:`parse_address`), even when every chunk is in the cache;
 * a ``distributed.Client`` — used as it is and left open.
+
+Nothing waits forever, and the cluster's failures are one line each: an address
+must complete Dask's handshake within ``scheduler_timeout`` (an HTTP server, such
+as Dask's dashboard, or a port that accepts and says nothing, is a
+``ConnectionError``); a scheduler lost mid-sweep, a cluster without a worker for
+:data:`NO_WORKERS_TIMEOUT` seconds, and a chunk whose workers keep dying are a
+``ConnectionError`` that says how many chunks had finished (with the cache on,
+those are kept: the same call resumes).  SIGTERM during a ``"local:N"`` sweep closes the
+cluster, then ends the process by SIGTERM as before.
 
 Every chunk is one task.  Results come back to the calling process in the order
 they finish, and the caller writes each to its cache at once: the workers need
@@ -535,12 +546,13 @@ def run_tasks(scheduler, function, iterables, on_result, names=None, timeout=3.0
 
     distributed = _distributed()
     logging.getLogger("tornado.application").addFilter(_drop_cancel_noise)
+    iterables = [list(values) for values in iterables]
     with _quiet_losses(), connect(scheduler, timeout) as client:
         where = _where(client)
         try:
             futures = client.map(function, *iterables, key=names, **kwargs)
         except OSError as error:  # the connection, while submitting
-            raise _lost(where, 0, len(names) if names is not None else 0, error) from None
+            raise _lost(where, 0, min(map(len, iterables), default=0), error) from None
         index = {future.key: i for i, future in enumerate(futures)}
         pending = set(futures)
         try:
