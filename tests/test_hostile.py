@@ -7,6 +7,7 @@ Grids are tiny (``--step-deg 45``: 5 x 5 attitudes).
 """
 
 import contextlib
+import importlib.util
 import json
 import math
 import os
@@ -453,9 +454,14 @@ SCHEDULER_CASES = [
 @pytest.mark.parametrize("address, fragments", SCHEDULER_CASES, ids=[c[0][:30] for c in SCHEDULER_CASES])
 def test_bad_scheduler_address_is_one_line_naming_the_option(address, fragments, capsys, tmp_path, monkeypatch):
     pytest.importorskip("distributed")
+    import dask.config
+
+    if address.startswith("ucx") and importlib.util.find_spec("distributed_ucxx"):
+        pytest.skip("distributed-ucxx is installed")
     monkeypatch.chdir(tmp_path)
-    monkeypatch.delenv("DASK_DISTRIBUTED__COMM__TLS__CA_FILE", raising=False)
-    code, out, err = cli_in_this_process(sweep_args(tmp_path / "x.npz", "--scheduler", address, "--no-cache"), capsys)
+    with dask.config.set({"distributed.comm.tls.ca-file": None, "distributed.comm.tls.client.cert": None}):
+        code, out, err = cli_in_this_process(sweep_args(tmp_path / "x.npz", "--scheduler", address, "--no-cache"),
+                                             capsys)
     assert_one_line(code, err, "sweep", fragments)
     assert out == "" and list(tmp_path.iterdir()) == []
 
@@ -468,6 +474,8 @@ def test_bad_scheduler_address_is_one_line_naming_the_option(address, fragments,
 ])
 def test_scheduler_is_checked_when_every_chunk_is_cached(address, match, cache_dir):
     pytest.importorskip("distributed")
+    if address.startswith("ucx") and importlib.util.find_spec("distributed_ucxx"):
+        pytest.skip("distributed-ucxx is installed")
     first = tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False)
     assert first.chunks_computed == 1
     with pytest.raises(ValueError, match=match) as error:
@@ -543,8 +551,8 @@ def test_a_port_that_does_not_answer_the_dask_handshake_is_one_line_within_the_t
             pytest.fail(f"a {kind} server on the port: still running after 60 s")
         elapsed = time.monotonic() - start
     assert_one_line(out.returncode, out.stderr, "sweep", [
-        f"--scheduler 'tcp://127.0.0.1:{port}' accepted the connection but did not answer Dask's handshake "
-        "within --scheduler-timeout=2 s", "8786"])
+        f"--scheduler 'tcp://127.0.0.1:{port}' accepted the connection but did not complete Dask's handshake "
+        "within --scheduler-timeout=2 s", "port 8786"])
     assert elapsed < 2 + 20, elapsed  # the timeout, an interpreter's start and Dask's import on a loaded machine
     assert not (tmp_path / "x.npz").exists()
 
@@ -561,7 +569,7 @@ def test_the_python_api_bounds_the_handshake_too():
     assert out.returncode == 0 and out.stderr == "", out.stderr
     seconds, message = out.stdout.split(" ", 1)
     assert float(seconds) < 1 + 5, out.stdout
-    assert message.startswith(f"scheduler 'tcp://127.0.0.1:{port}' accepted the connection but did not answer "
+    assert message.startswith(f"scheduler 'tcp://127.0.0.1:{port}' accepted the connection but did not complete "
                               "Dask's handshake within scheduler_timeout=1 s"), message
 
 

@@ -399,9 +399,9 @@ def _connect_address(distributed, scheduler, timeout):
                      else (False, ""))
     if accepted:
         raise ConnectionError(
-            f"scheduler {shown} accepted the connection but did not answer Dask's handshake {within}: is it a "
-            "Dask address? (the dashboard, port 8787 by default, is a web page; Dask's own port is 8786 by "
-            "default)") from None
+            f"scheduler {shown} accepted the connection but did not complete Dask's handshake {within}: give the "
+            "address that clients connect to (port 8786 by default), not a worker's or the dashboard's (a web "
+            "page, port 8787)") from None
     if isinstance(failure, (OSError, TimeoutError)):
         reason = why or _reason(failure)
         raise ConnectionError(f"scheduler {shown} did not answer {within}" + (f" ({reason})" if reason else "")
