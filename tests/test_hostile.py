@@ -721,6 +721,7 @@ def one_worker_client():
         yield client
 
 
+@pytest.mark.slow
 def test_a_task_whose_worker_dies_is_one_line(one_worker_client):
     from tetherlib.distributed import run_tasks
 
@@ -730,10 +731,14 @@ def test_a_task_whose_worker_dies_is_one_line(one_worker_client):
                                               r"\(out of memory\? killed\?") as error:
         run_tasks(one_worker_client, os._exit, ([3],), lambda i, value: results.append(i), names=["die"])
     assert "\n" not in str(error.value) and results == []
-    # The cluster is still usable: its nanny started a new worker.
-    assert one_worker_client.submit(sum, [1, 2]).result(timeout=60) == 3
+    # The cluster is still usable (its nanny started a new worker), and a task's own error is raised as it is.
+    with pytest.raises(ValueError, match="invalid literal for int"):
+        run_tasks(one_worker_client, int, (["x"],), lambda i, value: results.append(i), names=["own-error"])
+    run_tasks(one_worker_client, int, (["3", "4"],), lambda i, value: results.append((i, value)))
+    assert sorted(results) == [(0, 3), (1, 4)]
 
 
+@pytest.mark.slow
 def test_a_closed_client_is_refused_up_front(one_worker_client):
     import distributed
 

@@ -309,13 +309,11 @@ def _terminate_cleanly():
     import signal
     import threading
 
+    guard = _TermGuard()
     if (threading.current_thread() is not threading.main_thread()
             or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
-        guard = _TermGuard()
-        guard.arm = guard.disarm = lambda: None
-        yield guard
+        yield guard  # never receives: arm() and disarm() do nothing
         return
-    guard = _TermGuard()
     signal.signal(signal.SIGTERM, guard.handle)
     try:
         yield guard
@@ -593,6 +591,11 @@ def _collect(distributed, client, futures, index, pending, on_result, where, tim
         batch = finished.next_batch(block=False)
         for future, value in batch:
             if isinstance(value, (asyncio.CancelledError, concurrent.futures.CancelledError)):
+                reason = getattr(value, "reason", "")
+                if client.status == "running" and reason != "scheduler-connection-lost":
+                    raise ConnectionError(f"{where}: chunk {index[future.key]} was cancelled on the cluster "
+                                          f"({reason or 'unknown reason'}); {total - len(pending)} of {total} "
+                                          "chunks had finished") from None
                 raise _lost(where, total - len(pending), total) from None
             if future.status == "error":
                 _raise_task_error(distributed, value, index[future.key], where, total - len(pending), total, grace)
