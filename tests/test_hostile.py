@@ -559,7 +559,7 @@ def test_a_port_that_does_not_answer_the_dask_handshake_is_one_line_within_the_t
 
 def test_the_python_api_bounds_the_handshake_too():
     pytest.importorskip("distributed")
-    code = ("import sys, time, tetherlib\nstart = time.monotonic()\ntry:\n"
+    code = ("import sys, time, distributed, tetherlib\nstart = time.monotonic()\ntry:\n"
             "    tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, cache=False, "
             "scheduler=sys.argv[1], scheduler_timeout=1)\n"
             "except ConnectionError as error:\n    print(round(time.monotonic() - start, 1), error)\n")
