@@ -9,6 +9,8 @@ Grids are tiny (``--step-deg 45``: 5 x 5 attitudes).
 import json
 import math
 import os
+import pathlib
+import re
 import shutil
 import signal
 import subprocess
@@ -592,3 +594,319 @@ def test_a_bad_numba_thread_count_is_one_line_not_a_traceback(threads):
                             timeout=300)
     assert python.returncode == 0 and python.stderr == "", python.stderr
     assert "NUMBA_NUM_THREADS must be a whole number" in python.stdout and repr(threads) in python.stdout
+
+
+# --------------------------------------------------------------------------------------------
+# Issue 31, the rest: a tolerance no bisection meets, the memory budget at every grid, standard error closed or
+# full, messages in the user's terms, output names that are not ASCII
+# --------------------------------------------------------------------------------------------
+
+from studies.chapters import check_parameters  # noqa: E402 — the book's parameter checks (pythonpath: book)
+from tetherlib import full_deployment  # noqa: E402
+from tetherlib._validation import BISECTION_TOLERANCE_MIN  # noqa: E402
+from tetherlib.design import design_point  # noqa: E402
+
+
+@pytest.fixture
+def bounded_bisection(monkeypatch):
+    """full_deployment's integrations, counted: an AssertionError after 200 of them (an endless bisection fails
+    the test instead of hanging it); yields the list of calls."""
+    calls = []
+
+    def counted(original):
+        def call(*arguments, **keywords):
+            calls.append(original.__name__)
+            if len(calls) > 200:
+                raise AssertionError("the bisection does not end")
+            return original(*arguments, **keywords)
+        return call
+
+    for name in ("integrate_tasks", "compute_map"):
+        monkeypatch.setattr(full_deployment, name, counted(getattr(full_deployment, name)))
+    return calls
+
+
+UNMEETABLE = [(function, tolerance) for function in ("onset_speed", "threshold_map")
+              for tolerance in (1e-16, 2.0**-53, 1e-300, 5e-324, 0.0)]
+
+
+@pytest.mark.parametrize("function, tolerance", UNMEETABLE)
+def test_a_relative_tolerance_no_bisection_meets_is_refused_up_front(function, tolerance, bounded_bisection):
+    """Below ε = 2⁻⁵² two adjacent floats are a bracket wider than the tolerance, whose midpoint is one of its ends:
+    the loop went on for ever (issue 31, item 1). Refused before any integration."""
+    with pytest.raises(ValueError, match=r"^relative_tolerance must be in \[2\.22045e-16, 0\.1\]: .*bisection cannot "
+                                         rf"narrow it further; got {re.escape(repr(float(tolerance)))}$"):
+        getattr(full_deployment, function)(1.0, 45, relative_tolerance=tolerance)
+    assert bounded_bisection == []
+
+
+@pytest.mark.parametrize("function", ["onset_speed", "threshold_map"])
+def test_the_smallest_relative_tolerance_accepted_ends(function, bounded_bisection):
+    speed = getattr(full_deployment, function)(1.0, 45, relative_tolerance=BISECTION_TOLERANCE_MIN)
+    assert 0 < bounded_bisection.count("integrate_tasks" if function == "threshold_map" else "compute_map") <= 200
+    assert np.all(np.isfinite(speed.speed if function == "threshold_map" else speed))
+
+
+MEMORY_CASES = [  # (what, budget GiB or None for the default, call, message)
+    ("chapter step_deg 0.02", None, lambda: check_parameters(step_deg=0.02, rtol=1e-8, atol=1e-10),
+     r"^step_deg = 0\.02 makes a 9001 x 9001 grid of initial attitudes, about 19\.3 GiB, over the memory budget"),
+    ("chapter step_deg 1e-9", None, lambda: check_parameters(step_deg=1e-9),
+     r"^step_deg = 1e-09 makes a 180000000001 x 180000000001 grid"),
+    ("chapter fine_step_deg", None, lambda: check_parameters(step_deg=5.0, fine_step_deg=0.04), r"^fine_step_deg = 0\.04"),
+    ("chapter sensitivity_step_deg", 0.01, lambda: check_parameters(sensitivity_step_deg=0.5),
+     r"^sensitivity_step_deg = 0\.5 makes a 361 x 361 grid"),
+    ("chapter elastic_step_deg", 0.001, lambda: check_parameters(elastic_step_deg=1.0), r"^elastic_step_deg = 1\.0"),
+    ("chapter samples", 0.1, lambda: check_parameters(samples=10**6),
+     r"^samples = 1000000 makes 1000000 trajectories to integrate at once, .* at most 419430 samples fit$"),
+    ("attitude_grid", None, lambda: tetherlib.attitude_grid(1e-9), r"^step_deg = 1e-09 makes"),
+    ("threshold_map", None, lambda: full_deployment.threshold_map(1.0, 0.02), r"^step_deg = 0\.02 makes"),
+    ("deploy_attitudes, 1e9 attitudes", None,
+     lambda: tetherlib.deploy_attitudes(1.0, 1.0, np.broadcast_to(0.0, 10**9), np.broadcast_to(0.0, 10**9)),
+     r"^len\(pitch_deg\) = 1000000000 makes 1000000000 trajectories to integrate at once, about 238 GiB, over the "
+     r"memory budget of 4 GiB \(TETHERLIB_MEMORY_BUDGET_GIB\); at most 16777216 attitudes a call fit$"),
+    ("deploy_attitudes, lists", 0.001, lambda: tetherlib.deploy_attitudes(1.0, 1.0, [0.0] * 10**4, [0.0] * 10**4),
+     r"^len\(pitch_deg\) = 10000 makes"),
+]
+
+
+@pytest.mark.parametrize("what, budget, call, match", MEMORY_CASES, ids=[case[0] for case in MEMORY_CASES])
+def test_every_grid_and_batch_of_attitudes_is_held_to_the_memory_budget(what, budget, call, match, monkeypatch):
+    """Issue 31, item 2: the chapters' parameter checks, the axes of a grid and deploy_attitudes apply the memory
+    budget before anything is allocated (a broadcast view of 1e9 attitudes is 8 bytes until it is copied)."""
+    if budget is not None:
+        monkeypatch.setenv("TETHERLIB_MEMORY_BUDGET_GIB", str(budget))
+    with pytest.raises(ValueError, match=match) as error:
+        call()
+    assert "\n" not in str(error.value)
+
+
+def test_within_the_budget_nothing_is_refused():
+    assert check_parameters(step_deg=5.0, fine_step_deg=1.0, samples=10**4, rtol=1e-8, atol=1e-10) is None
+    assert tetherlib.attitude_grid(0.1).size == 1801
+    final, outcome = tetherlib.deploy_attitudes(1.0, 1.0, np.broadcast_to(0.0, 3), np.broadcast_to(10.0, 3))
+    assert final.shape == outcome.shape == (3,)
+
+
+@pytest.mark.book
+def test_a_chapter_with_a_grid_over_the_budget_fails_in_its_check_cell(tmp_path):
+    """``papermill -p step_deg 0.02`` on chapter 06 took ~10 GB and ran on: now its check cell refuses it."""
+    import papermill
+
+    notebook = pathlib.Path(__file__).resolve().parents[1] / "book" / "06_full_deployment.ipynb"
+    with pytest.raises(papermill.PapermillExecutionError) as error:
+        papermill.execute_notebook(str(notebook), str(tmp_path / "out.ipynb"), parameters={"step_deg": 0.02},
+                                   kernel_name="python3", cwd=str(notebook.parent), progress_bar=False)
+    assert error.value.ename == "ValueError" and error.value.evalue.startswith("step_deg = 0.02 makes a 9001 x 9001")
+    executed = json.loads((tmp_path / "out.ipynb").read_text())
+    code = [c for c in executed["cells"] if c["cell_type"] == "code"]
+    failing = [i for i, c in enumerate(code) if any(o.get("output_type") == "error" for o in c.get("outputs", []))]
+    assert failing == [2]  # parameters, injected parameters, then the check
+
+
+def _without_stderr(kind):
+    """subprocess keywords that give the child a closed (``2>&-``) or full (``2>/dev/full``) standard error."""
+    if kind == "closed":
+        return {"preexec_fn": lambda: os.close(2)}
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    return {"stderr": open("/dev/full", "w")}
+
+
+STDERR_CASES = [  # (what, argv given an output folder, exit code, a file is written)
+    ("map --json with a warning", lambda out: MAP + ["--drag", "1e20", "--json"], 0, False),
+    ("sweep with its progress bar", lambda out: ["sweep", "--lp0", "1,2", "--tension", "1", *FAST, "--no-cache",
+                                                 "--json", "--out", str(out / "maps.npz")], 0, True),
+    ("a bad value", lambda out: replace(MAP, "--lp0", "-1"), 2, False),
+    ("a number below the smallest float", lambda out: replace(MAP, "--lp0", "1e-400"), 2, False),
+]
+
+
+@pytest.mark.parametrize("kind", ["closed", "full"])
+@pytest.mark.parametrize("what, argv, code, writes", STDERR_CASES, ids=[case[0] for case in STDERR_CASES])
+def test_a_closed_or_full_stderr_never_costs_the_result(what, argv, code, writes, kind, tmp_path):
+    """Issue 31, item 7: with stderr closed, a warning went into stdout before the JSON and the progress bar stopped
+    the sweep (exit 1, no file); to a full stderr a warning dropped the JSON. What cannot be said is dropped now: the
+    exit code is the command's, stdout holds the result (strict JSON) or nothing, the file is written."""
+    env = {k: v for k, v in os.environ.items() if k not in ("TETHERLIB_PROGRESS", "TQDM_DISABLE")}
+    keywords = _without_stderr(kind)
+    try:
+        done = subprocess.run([sys.executable, "-m", "tetherlib", *argv(tmp_path)], stdout=subprocess.PIPE, text=True,
+                              timeout=300, env=env, cwd=tmp_path, **keywords)
+    finally:
+        if "stderr" in keywords:
+            keywords["stderr"].close()
+    assert done.returncode == code, done.stdout
+    if code == 0:
+        report = strict(done.stdout)
+        assert done.stdout.count("\n") == 1 and report
+    else:
+        assert done.stdout == ""
+    assert (tmp_path / "maps.npz").exists() == writes
+
+
+def test_the_progress_bar_on_a_closed_stderr_in_python(monkeypatch, cache_dir):
+    """The library's own bar (tqdm) on a process without stderr: the sweep is computed, not an AttributeError."""
+    monkeypatch.delenv("TETHERLIB_PROGRESS", raising=False)
+    monkeypatch.delenv("TQDM_DISABLE", raising=False)
+    monkeypatch.setattr(sys, "stderr", None)
+    result = tetherlib.sweep([1.0, 2.0], [1.0], step_deg=45, progress=True)
+    assert result.chunks_computed == 1
+
+
+NON_ASCII_NAMES = [  # (what, environment, the --out name, as the line says it)
+    ("PYTHONIOENCODING=ascii", {"PYTHONIOENCODING": "ascii"}, "é€.npz", "\\xe9\\u20ac.npz"),
+    ("a name that is no UTF-8, strict UTF-8 output", {"PYTHONIOENCODING": "utf-8", "LC_ALL": "C.UTF-8"},
+     b"\xff.npz", "\\xff.npz"),
+]
+
+
+@pytest.mark.parametrize("what, env, name, shown", NON_ASCII_NAMES, ids=[case[0] for case in NON_ASCII_NAMES])
+def test_an_output_name_the_terminal_cannot_show_is_escaped_not_a_traceback(what, env, name, shown, tmp_path):
+    """Issue 31, item 4: the sweep wrote its file, then printing its name raised UnicodeEncodeError (a traceback,
+    exit 1, after the work). The name is escaped as ``ls -b`` would, and the file is there."""
+    folder = os.fsencode(tmp_path)
+    out = folder + b"/" + (name if isinstance(name, bytes) else name.encode())
+    argv = [os.fsencode(a) for a in [sys.executable, "-m", "tetherlib", *sweep_args("X")]]
+    argv[argv.index(b"X")] = out
+    done = subprocess.run(argv, capture_output=True, timeout=300,
+                          env=dict(os.environ, TETHERLIB_CACHE_DIR=str(tmp_path / "cache"), **env))
+    assert done.returncode == 0 and done.stderr == b"", done.stderr
+    assert done.stdout.decode("ascii").startswith(f"wrote {tmp_path}/{shown}: 1 x 1 pairs")
+    assert os.path.exists(out)
+
+
+CLI_MESSAGE_CASES = [  # (argv, fragments of the one line, what it must not say)
+    (MAP + ["--rtol", "1e-400"], ["argument --rtol: 1e-400 is below the smallest positive float (4.94e-324)"], ["0.0"]),
+    (replace(MAP, "--tension", "-1e-400"), ["argument --tension: -1e-400 is below the smallest positive float"], []),
+    (replace(MAP, "--lp0", "10e400"), ["argument --lp0: 10e400 is too large for a float (the largest is 1.798e+308)"],
+     ["got inf"]),
+    (replace(PREDICT, "--speed-mps", "1e999"), ["argument --speed-mps: 1e999 is too large for a float"], []),
+    (replace(DESIGN, "--speed-mps", "3:1e-999"), ["argument --speed-mps: 1e-999 is below the smallest positive"], []),
+    (["sweep", "--lp0", "1,1e-400", "--tension", "1", "--out", "x.npz"], ["argument --lp0: 1e-400 is below"], []),
+    # masses worked out of --mass-a-kg and --mass-b-kg are named by them, not by --mass-kg (not given)
+    (PREDICT[:PREDICT.index("--mass-kg")] + PREDICT[PREDICT.index("--mass-kg") + 2:] +
+     ["--gravity", "exact", "--mass-a-kg", "1e300", "--mass-b-kg", "1"],
+     ["the mass fraction m_A/(m_A + m_B) of --mass-a-kg and --mass-b-kg must be in (0, 1), got 1.0"],
+     ["--mass-kg", "mass_fraction"]),
+    (PREDICT[:PREDICT.index("--mass-kg")] + PREDICT[PREDICT.index("--mass-kg") + 2:] +
+     ["--gravity", "exact", "--mass-a-kg", "1e-320", "--mass-b-kg", "1"],
+     ["T0 = --tension-mN / (the effective mass of --mass-a-kg and --mass-b-kg x --length-km", "overflows"],
+     ["--mass-kg", "mass_kg"]),
+    (replace(PREDICT, "--mass-kg", "1e-320"), ["T0 = --tension-mN / (--mass-kg x --length-km"], []),  # given: named
+    (PREDICT[:PREDICT.index("--mass-kg")] + PREDICT[PREDICT.index("--mass-kg") + 2:] + ["--masses-kg", "1e300", "1e-320"],
+     ["the effective mass of --masses-kg"], ["--mass-kg "]),
+    # an --out name the file system cannot hold, refused before the work
+    (sweep_args("a" * 296 + ".npz"), ["--out cannot be written: its file name 'aaaa", "is 300 bytes long, over the "
+                                      "241 that fit (255, this file system's limit, less 14 for the temporary file"], []),
+    (sweep_args("a" * 246 + ".npz"), ["is 250 bytes long, over the 241 that fit"], []),
+    (sweep_args("b" * 300 + "/maps.npz"), ["its folder name 'bbbb", "is 300 bytes long, over the 255 that fit"], []),
+]
+
+
+@pytest.mark.parametrize("argv, fragments, absent", CLI_MESSAGE_CASES,
+                         ids=[" ".join(c[0][:1] + [a[:12] for a in c[0][-4:]]) for c in CLI_MESSAGE_CASES])
+def test_cli_messages_say_what_was_received_in_the_users_terms(argv, fragments, absent, capsys, tmp_path,
+                                                                monkeypatch):
+    """Issue 31, item 8: 1e-400 was "got 0.0"; masses of --mass-a-kg and --mass-b-kg blamed --mass-kg or
+    mass_fraction; a 300-character --out name failed after the computation."""
+    monkeypatch.chdir(tmp_path)
+
+    def no_work(*arguments, **keywords):
+        raise AssertionError("the sweep ran")
+
+    monkeypatch.setattr(tetherlib.sweeps, "compute_sweep", no_work)
+    code, out, err = cli_in_this_process(argv, capsys)
+    assert_one_line(code, err, argv[0], fragments)
+    for text in absent:
+        assert text not in err, (text, err)
+    assert out == "" and list(tmp_path.iterdir()) == []
+
+
+def test_predict_with_huge_equal_masses_runs(capsys):
+    """m_A = m_B = 1e300 kg: m_A m_B overflowed, so the effective mass was inf and --mass-kg (not given) was blamed."""
+    argv = (PREDICT[:PREDICT.index("--mass-kg")] + PREDICT[PREDICT.index("--mass-kg") + 2:]
+            + ["--gravity", "exact", "--mass-a-kg", "1e300", "--mass-b-kg", "1e300", "--json"])
+    code, out, err = cli_in_this_process(argv, capsys)
+    assert code == 0, err
+    assert strict(out)["inputs"]["effective_mass_kg"] == 5e299
+
+
+@pytest.mark.parametrize("masses, expected", [((1e300, 1e300), 5e299), ((1e308, 1e308), 5e307), ((1e-200, 1e-200),
+                                              5e-201), ((1e-320, 1.0), 1e-320), ((57.9, 12.1), 57.9 * 12.1 / 70.0)])
+def test_effective_mass_neither_overflows_nor_underflows(masses, expected):
+    assert tetherlib.effective_mass(*masses) == expected
+
+
+def _savez_on_a_full_disk(stream, **arrays):
+    import errno
+
+    stream.write(b"PK")  # a few bytes, then the disk is full: a stream's write names no file
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_a_full_disk_names_the_file_it_could_not_write(capsys, tmp_path, monkeypatch):
+    out = tmp_path / "maps.npz"
+    monkeypatch.setattr(np, "savez", _savez_on_a_full_disk)
+    code, _, err = cli_in_this_process(sweep_args(out, "--no-cache"), capsys)
+    assert_one_line(code, err, "sweep", ["No space left on device", str(out)], expected_code=1)
+    assert list(tmp_path.iterdir()) == []  # no temporary file left behind
+    with pytest.raises(OSError, match="No space left on device") as error:
+        cache.save_npz_atomic(out, values=np.arange(3.0))
+    assert error.value.filename == str(out)
+
+
+API_MESSAGE_CASES = [
+    (lambda: tetherlib.deployment_map(10**400, 1.0, step_deg=45),
+     r"^lp0 must be a real number in \(0, inf\), got a 401-digit integer too large for a float \(the largest is "
+     r"1\.798e\+308\)$"),
+    (lambda: tetherlib.deployment_map(1.0, -10**400, step_deg=45), r"^tension must be .* 401-digit integer too large"),
+    (lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=45, rtol=10**400), r"^rtol must be .* too large for a float"),
+    (lambda: tetherlib.trajectory(1.0, 1.0, 0.0, 0.0, max_step=10**400),
+     r"^max_step must be a real number in \(0, inf\], got a 401-digit integer too large for a float"),
+    (lambda: tetherlib.trajectory(1.0, 1.0, 0.0, 0.0, max_step=True), r"^max_step must be a number in \(0, inf\], got True"),
+    (lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=45, rtol=0.0), r"^rtol must be in \[1e-13, 0\.1\), got 0\.0$"),
+    (lambda: tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, cache="no"),
+     r"^cache must be True or False, got 'no'$"),
+    (lambda: tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, keep_maps="yes"),
+     r"^keep_maps must be True or False, got 'yes'$"),
+    (lambda: tetherlib.sweep([1.0], [1.0], step_deg=45, progress="no"), r"^progress must be True or False, got 'no'$"),
+    (lambda: tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, cache=None),
+     r"^cache must be True or False, got None$"),
+    (lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=45, use_symmetry="no"),
+     r"^use_symmetry must be True or False, got 'no'$"),
+    (lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=45, use_symmetry=1), r"^use_symmetry must be True or False"),
+    (lambda: design_point(1200e3, 2850, 0.1, 17.5, 5, step_deg=45, verify="no"),
+     r"^verify must be True or False, got 'no'$"),
+    (lambda: tetherlib.sweep(np.ma.array([1.0, 2.0], mask=[False, True]), [1.0], step_deg=45, progress=False),
+     r"^lp0_values is a masked array with 1 masked entry: pass the values to use only \(e\.g\. "
+     r"lp0_values\.compressed\(\)\)$"),
+    (lambda: tetherlib.deploy_attitudes(1.0, 1.0, np.ma.masked_invalid([0.0, np.nan, np.nan]), [0.0, 0.0, 0.0]),
+     r"^pitch_deg is a masked array with 2 masked entries"),
+    (lambda: tetherlib.full_deployment_speed(np.ma.array([1.0, 2.0], mask=[True, False])),
+     r"^tension is a masked array with 1 masked entry"),
+]
+
+
+@pytest.mark.parametrize("call, match", API_MESSAGE_CASES)
+def test_api_messages_name_the_parameter_and_what_it_received(call, match, cache_dir):
+    """Issue 31, item 8, in Python: 10**400 was an OverflowError naming nothing; cache='no' and keep_maps='yes' were
+    taken as true; a masked array's mask was dropped (its hidden values used). A float 0.0 is "0.0" (kept)."""
+    with pytest.raises(ValueError, match=match) as error:
+        call()
+    assert "\n" not in str(error.value)
+    assert not cache_dir.exists() or not list(cache_dir.iterdir())  # refused before a chunk was computed
+
+
+def test_numpy_bools_and_masked_arrays_with_nothing_masked_are_accepted(cache_dir):
+    result = tetherlib.sweep(np.ma.array([1.0, 2.0]), [1.0], step_deg=45, progress=np.False_, cache=np.False_)
+    plain = tetherlib.sweep([1.0, 2.0], [1.0], step_deg=45, progress=False, cache=False)
+    np.testing.assert_array_equal(result.average_deployment, plain.average_deployment)
+    assert not cache_dir.exists()
+
+
+def test_an_option_given_twice_counts_with_its_last_value(capsys):
+    """Kept as argparse has it (a wrapper's defaults can be overridden), and said in --help."""
+    code, out, err = cli_in_this_process(replace(MAP, "--lp0", "5") + ["--lp0", "1", "--json"], capsys)
+    assert code == 0, err
+    assert strict(out)["lp0"] == 1.0
+    assert "given twice counts with its last value" in cli.build_parser().format_help()

@@ -27,8 +27,8 @@ def check_number(name, value, low=-math.inf, high=math.inf, low_open=False, high
     """
     interval = _interval(low, high, low_open, high_open)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a real number in {interval}, got {value!r}")
-    value = float(value)
+        raise ValueError(f"{name} must be a real number in {interval}, got {_short(value)}")
+    value = _as_float(name, value, f"in {interval}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number in {interval}, got {value!r}")
     below = value <= low if low_open else value < low
@@ -36,6 +36,29 @@ def check_number(name, value, low=-math.inf, high=math.inf, low_open=False, high
     if below or above:
         raise ValueError(f"{name} must be in {interval}, got {value!r}")
     return value
+
+
+def _as_float(name, value, where):
+    """``float(value)`` of a real number, or a one-line ``ValueError`` for one no float can hold (an int or a fraction
+    beyond ±1.8e308, which ``float`` refuses with an ``OverflowError`` that names no parameter)."""
+    try:
+        return float(value)
+    except OverflowError:
+        size = f"{len(str(abs(value)))}-digit integer" if isinstance(value, int) else "number"
+        raise ValueError(f"{name} must be a real number {where}, got a {size} too large for a float "
+                         f"(the largest is {FLOAT_MAX:.4g})") from None
+
+
+def check_flag(name, value):
+    """A switch (``cache``, ``keep_maps``, ``use_symmetry``, ``progress``, ``verify``): ``True`` or ``False``, a numpy
+    bool too; returned as ``bool``.
+
+    Anything else is refused rather than taken by its truth value: ``cache="no"`` is a non-empty string, so true,
+    and would read and write the cache it was meant to keep out of.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} must be True or False, got {_short(value)}")
 
 
 def check_positive(name, value):
@@ -55,17 +78,26 @@ def check_fraction(name, value):
 
 def check_array(name, values, low=-math.inf, high=math.inf, low_open=False, high_open=False):
     """A non-empty 1-D float array, every entry finite and inside the interval."""
+    if isinstance(values, np.ma.MaskedArray):  # np.asarray would drop the mask and use the values under it
+        masked = int(np.count_nonzero(np.ma.getmaskarray(values)))
+        if masked:
+            raise ValueError(f"{name} is a masked array with {masked} masked entr{'y' if masked == 1 else 'ies'}: "
+                             f"pass the values to use only (e.g. {name}.compressed())")
+        values = np.ma.getdata(values)
     try:
         raw = np.asarray(values)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of real numbers, got {values!r}") from None
+        raise ValueError(f"{name} must be an array of real numbers, got {_short(values)}") from None
     if raw.dtype.kind not in "iuf":  # no strings ("2"), booleans ([True]), objects or complex numbers
         raise ValueError(f"{name} must be an array of real numbers, got {_short(values)} (dtype {raw.dtype})")
     array = np.atleast_1d(raw.astype(float))
     if array.ndim != 1 or array.size == 0:
         raise ValueError(f"{name} must be a non-empty 1-D array, got shape {array.shape}")
-    for value in array:
-        check_number(f"{name} entry", value, low, high, low_open, high_open)
+    inside = np.isfinite(array)
+    inside &= (array > low) if low_open else (array >= low)
+    inside &= (array < high) if high_open else (array <= high)
+    if not inside.all():  # the first entry outside, with check_number's message
+        check_number(f"{name} entry", array[np.argmin(inside)], low, high, low_open, high_open)
     return array
 
 
@@ -107,9 +139,32 @@ def check_range(name, values, low=0.0, low_open=False):
 
 def check_max_step(max_step, name="max_step"):
     """The largest step in t̃: a number in (0, inf] (inf: no limit but the error control's)."""
-    if not (isinstance(max_step, (int, float)) and max_step > 0 and not math.isnan(max_step)):
-        raise ValueError(f"{name} must be a number in (0, inf], got {max_step!r}")
-    return float(max_step)
+    if isinstance(max_step, (bool, np.bool_)) or not isinstance(max_step, (Real, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a number in (0, inf], got {_short(max_step)}")
+    value = _as_float(name, max_step, "in (0, inf]")
+    if not value > 0:  # NaN too
+        raise ValueError(f"{name} must be a number in (0, inf], got {value!r}")
+    return value
+
+
+BISECTION_TOLERANCE_MIN = sys.float_info.epsilon
+"""Smallest relative bracket width a bisection on floats can reach, ε = 2⁻⁵² ≈ 2.2e-16.
+
+A bracket [low, high] of two adjacent floats is ulp(low) ≤ ε·low ≤ ε·high wide, and its midpoint rounds to one
+of its ends, so it never narrows further: a loop run until ``high - low <= tolerance * high`` ends for every
+``tolerance ≥ ε`` and, below it, may halve the same bracket for ever.
+"""
+
+
+def check_relative_tolerance(name, value, high=0.1):
+    """A relative bracket width of a bisection: a number in [:data:`BISECTION_TOLERANCE_MIN`, ``high``]."""
+    interval = _interval(BISECTION_TOLERANCE_MIN, high, False, False)
+    if isinstance(value, (Real, np.floating, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        number = _as_float(name, value, f"in {interval}")
+        if 0.0 <= number < BISECTION_TOLERANCE_MIN:
+            raise ValueError(f"{name} must be in {interval}: a bracket of two adjacent floats is about that wide "
+                             f"relative to its upper end, and bisection cannot narrow it further; got {number!r}")
+    return check_number(name, value, BISECTION_TOLERANCE_MIN, high)
 
 
 def check_step_deg(step_deg, name="step_deg"):
@@ -327,31 +382,93 @@ def check_map_memory(step_deg, name="step_deg", maps=1):
     return side
 
 
+def check_attitudes_memory(name, count, unit="attitudes a call"):
+    """``count`` trajectories from initial attitudes given one by one (:func:`tetherlib.deploy_attitudes`, a chapter's
+    Monte Carlo ``samples``) must fit the memory budget, at :data:`BYTES_PER_ATTITUDE` each as for a map; the
+    message says how many ``unit`` fit."""
+    nbytes = count * BYTES_PER_ATTITUDE
+    largest = int(memory_budget() // BYTES_PER_ATTITUDE)
+    check_memory(name, count, nbytes, f"{count} trajectories to integrate at once", f"at most {largest} {unit} fit")
+    return count
+
+
 # --------------------------------------------------------------------------------------------
 # Files
 # --------------------------------------------------------------------------------------------
 
 def check_output_path(name, path, suffix=".npz"):
-    """Check, before any work, that ``path`` can be written: its suffix, no folder there, a writable folder."""
+    """Check, before any work, that ``path`` can be written: its suffix, no folder there, a writable folder, names
+    within the file system's lengths (:func:`_check_name_lengths`)."""
+    from .cache import temporary_affixes
+
     text = os.fspath(path)
     if not text.endswith(suffix):
         raise ValueError(f"{name} must be a path ending in {suffix}, got {text!r}")
     target = Path(text)
-    if target.is_dir():
-        raise ValueError(f"{name} is a directory, not a file: {text!r}")
     parent = target.parent
     folder = parent
-    while not folder.exists():
+    while not _exists(folder):
         folder = folder.parent
+    temporary_prefix, temporary_suffix = temporary_affixes(target)
+    extra = len(os.fsencode(temporary_prefix + temporary_suffix)) + TEMPORARY_RANDOM - len(os.fsencode(target.name))
+    _check_name_lengths(name, target, folder, extra)  # first: a stat of a name too long raises
+    if target.is_dir():
+        raise ValueError(f"{name} is a directory, not a file: {text!r}")
     if not folder.is_dir():
         raise ValueError(f"{name} cannot be created: {str(folder)!r} is a file, not a directory")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"{name} cannot be written: no permission to write in {str(folder)!r}")
     if folder == parent:  # try it: permissions are not the only reason a write fails (read-only mounts)
-        try:
-            handle, probe = tempfile.mkstemp(dir=parent, prefix=".tetherlib-probe-")
+        try:  # under the very name it will be written through (save_npz_atomic), so its length is tried too
+            handle, probe = tempfile.mkstemp(dir=parent, prefix=temporary_prefix, suffix=temporary_suffix)
         except OSError as error:
             raise ValueError(f"{name} cannot be written in {str(parent)!r}: {error.strerror}") from None
         os.close(handle)
         os.unlink(probe)
     return target
+
+
+def _exists(path):
+    """``path`` exists (False for a name the system refuses to look up, one too long, say)."""
+    try:
+        os.stat(path)
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+TEMPORARY_RANDOM = 8
+"""Characters :func:`tempfile.mkstemp` puts between a temporary file's prefix and suffix."""
+
+
+def _limit(folder, name, default):
+    try:
+        return os.pathconf(folder, name)
+    except (OSError, ValueError):
+        return default
+
+
+def _check_name_lengths(name, target, folder, extra):
+    """The names of ``target`` below the existing ``folder`` within the file system's limits: each at most its
+    NAME_MAX bytes (the file's own with the ``extra`` bytes of the temporary file it is written through), the
+    whole path within PATH_MAX; checked before any work, since the write that finds out comes after it."""
+    name_max = _limit(folder, "PC_NAME_MAX", 255)
+    path_max = _limit(folder, "PC_PATH_MAX", 4096)
+    new, below = [], target
+    while below != folder:  # the names that do not exist yet, folder first (folder is an ancestor: check_output_path)
+        new.insert(0, below.name)
+        below = below.parent
+    for index, part in enumerate(new):
+        size = len(os.fsencode(part))
+        allowed = name_max - (extra if index == len(new) - 1 else 0)
+        if size > allowed:
+            what = "file name" if index == len(new) - 1 else "folder name"
+            why = (f" ({name_max}, this file system's limit, less {extra} for the temporary file it is written "
+                   "through)" if index == len(new) - 1 else " (this file system's limit)")
+            shown = part if len(part) <= 40 else part[:40] + "..."
+            raise ValueError(f"{name} cannot be written: its {what} {shown!r} is {size} bytes long, "
+                             f"over the {allowed} that fit{why}")
+    size = len(os.fsencode(os.path.abspath(target))) + extra
+    if size >= path_max:
+        raise ValueError(f"{name} cannot be written: its path is {size - extra} bytes long, over the "
+                         f"{path_max - 1 - extra} that fit (PATH_MAX {path_max}, less {extra} for the temporary file)")

@@ -196,24 +196,39 @@ def interrupts_deferred():
                 signal.raise_signal(number)
 
 
+def temporary_affixes(path):
+    """The ``(prefix, suffix)`` of the temporary file :func:`save_npz_atomic` writes ``path`` through (in its folder;
+    :func:`tempfile.mkstemp` puts 8 random characters between them)."""
+    return f".{Path(path).stem}.", ".npz.tmp"
+
+
 def save_npz_atomic(path, **arrays):
     """Write ``arrays`` to ``path`` (.npz) atomically: temp file in the same folder, then rename.
 
     The file ends with the permissions a newly created file gets (0666 less the umask).  Ctrl-C and
     termination signals arriving meanwhile take effect once the file is in place (:func:`interrupts_deferred`).
+    An ``OSError`` (a full disk, a name too long) names ``path``: the write of a stream names no file, and the
+    temporary file's name is not one the caller knows.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with interrupts_deferred():
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.tmp")
-        try:
-            os.fchmod(handle, 0o666 & ~_umask())
-            with os.fdopen(handle, "wb") as stream:
-                np.savez(stream, **arrays)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
+    prefix, suffix = temporary_affixes(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with interrupts_deferred():
+            handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=suffix)
+            try:
+                os.fchmod(handle, 0o666 & ~_umask())
+                with os.fdopen(handle, "wb") as stream:
+                    np.savez(stream, **arrays)
+                os.replace(temporary, path)
+            except BaseException:
+                Path(temporary).unlink(missing_ok=True)
+                raise
+    except OSError as error:
+        named = error.filename is not None and not os.path.basename(str(error.filename)).startswith(prefix)
+        if named:  # a file of the caller's own (the folder above, say)
             raise
+        raise OSError(error.errno, error.strerror or str(error), str(path)) from error
 
 
 def path_of(key):

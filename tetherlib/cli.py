@@ -1,6 +1,7 @@
 """Command line: ``tetherlib map | predict | sweep | design`` (also ``python -m tetherlib``)."""
 
 import argparse
+import codecs
 import json
 import math
 import os
@@ -11,6 +12,7 @@ import warnings
 import numpy as np
 
 from . import __version__, _environment
+from ._streams import write_stderr
 from ._validation import (
     check_altitude,
     check_nonnegative,
@@ -65,6 +67,8 @@ examples:
   tetherlib sweep --lp0 0.2:22:101:log --tension 0.1:220:101:log --out maps.npz --scheduler local:2
   tetherlib design --altitude-km 1200 --length-km 3 --tension-mN 50:200 --speed-mps 3:6 \\
       --total-mass-kg 70 --min-body-mass-kg 12 --margin 0.1
+
+An option given twice counts with its last value (so that a wrapper's defaults can be overridden).
 """
 
 
@@ -75,11 +79,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _number(text):
+def _float(text):
+    """A number as typed: ``float(text)``, but a value that ``float`` would silently turn into ±inf or 0 is refused
+    in the user's terms (``--rtol 1e-400`` is below the smallest positive float, not "0.0"); ``inf`` and ``nan``
+    typed as such pass, for the library to say what range the option takes."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid number: {text!r}") from None
+    spelled = text.strip().lower().replace("_", "")
+    if math.isinf(value) and "inf" not in spelled:
+        raise argparse.ArgumentTypeError(f"{text} is too large for a float (the largest is {sys.float_info.max:.4g})")
+    mantissa = spelled.split("e")[0]
+    if value == 0.0 and any(digit in mantissa for digit in "123456789"):
+        size = " in magnitude" if spelled.startswith("-") else ""
+        raise argparse.ArgumentTypeError(f"{text} is below the smallest positive float ({math.ulp(0.0):.3g}){size}: "
+                                         "a float would hold it as 0")
+    return value
+
+
+def _number(text):
+    value = _float(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value  # ranges are checked by the library, which names them
@@ -107,13 +127,13 @@ def parse_values(text):
 
 
 def _add_solver_options(parser):
-    parser.add_argument("--step-deg", type=float, default=5.0, metavar="DEG",
+    parser.add_argument("--step-deg", type=_float, default=5.0, metavar="DEG",
                         help="initial-attitude grid step, a divisor of 90 (default 5: 37 x 37 attitudes)")
-    parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
+    parser.add_argument("--rtol", type=_float, default=DEFAULT_RTOL,
                         help=f"relative tolerance of the integrator, in [1e-13, 0.1) (default {DEFAULT_RTOL:g})")
-    parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
+    parser.add_argument("--atol", type=_float, default=DEFAULT_ATOL,
                         help=f"absolute tolerance, in (0, 0.1) (default {DEFAULT_ATOL:g})")
-    parser.add_argument("--initial-length", type=float, default=INITIAL_LENGTH, metavar="L0",
+    parser.add_argument("--initial-length", type=_float, default=INITIAL_LENGTH, metavar="L0",
                         help=f"initial length as a fraction of the tether length, in (0, 1) (default {INITIAL_LENGTH:g})")
     parser.add_argument("--formulation", choices=FORMULATIONS, default="cartesian",
                         help="equations integrated: rotating-frame Cartesian (fast) or the paper's Eqs. 4-6")
@@ -166,6 +186,11 @@ def _body_masses(args):
     if sum(ways) != 1:
         raise ValueError("give exactly one of --mass-kg (effective mass), --masses-kg, or --mass-a-kg with "
                          "--mass-b-kg (two end-body masses)")
+    if pair[0] is not None or args.masses_kg is not None:
+        # What is worked out of the two masses is named by them (not by --mass-kg, which was not given).
+        given = "--mass-a-kg and --mass-b-kg" if pair[0] is not None else "--masses-kg"
+        args.names = {"mass_kg": f"the effective mass of {given}", "mass_a_kg": given, "mass_b_kg": given,
+                      "mass_fraction": f"the mass fraction m_A/(m_A + m_B) of {given}"}
     if pair[0] is not None:
         return check_positive("--mass-a-kg", pair[0]), check_positive("--mass-b-kg", pair[1])
     if args.masses_kg is not None:
@@ -300,13 +325,13 @@ def build_parser():
     map_parser = commands.add_parser(
         "map", help="AD and PFD for one nondimensional pair (L'0, T0)",
         description="Deploy from every initial attitude of the grid for one nondimensional pair.")
-    map_parser.add_argument("--lp0", type=float, required=True,
+    map_parser.add_argument("--lp0", type=_float, required=True,
                             help="nondimensional separation speed L'0 (> 0); the paper studies 0.2 to 22")
-    map_parser.add_argument("--tension", type=float, required=True,
+    map_parser.add_argument("--tension", type=_float, required=True,
                             help="nondimensional tension T0 (>= 0); the paper studies 0.1 to 220")
-    map_parser.add_argument("--drag", type=float, default=0.0,
+    map_parser.add_argument("--drag", type=_float, default=0.0,
                             help="nondimensional quadratic friction k in T = T0 + k L'^2 (>= 0, default 0)")
-    map_parser.add_argument("--tether-mass-ratio", type=float, metavar="MU",
+    map_parser.add_argument("--tether-mass-ratio", type=_float, metavar="MU",
                             help="tether mass / effective mass of the dry bodies (>= 0, default 0: massless); "
                                  "a straight tether paid out of one body, equal bodies")
     _add_solver_options(map_parser)
@@ -318,27 +343,27 @@ def build_parser():
         "predict", help="AD and PFD of a dimensional mission and design",
         description="Convert a mission (altitude, tether length) and design (tension, mass, speed) "
                     "to (L'0, T0) with Eq. 7 and deploy from every initial attitude.")
-    predict.add_argument("--altitude-km", type=float, required=True,
+    predict.add_argument("--altitude-km", type=_float, required=True,
                          help="circular orbit altitude, km (>= 0; paper: 300 to 1200)")
-    predict.add_argument("--length-km", type=float, required=True,
+    predict.add_argument("--length-km", type=_float, required=True,
                          help="total tether length, km (> 0; paper: 0.1 to 10)")
-    predict.add_argument("--tension-mN", type=float, required=True,
+    predict.add_argument("--tension-mN", type=_float, required=True,
                          help="tether tension = deployer friction, mN (>= 0; paper: 50 to 200)")
-    predict.add_argument("--mass-kg", type=float,
+    predict.add_argument("--mass-kg", type=_float,
                          help="effective mass m_A m_B / (m_A + m_B), kg (> 0; paper: 10 to 17.5)")
-    predict.add_argument("--masses-kg", type=float, nargs=2, metavar=("M_A", "M_B"),
+    predict.add_argument("--masses-kg", type=_float, nargs=2, metavar=("M_A", "M_B"),
                          help="the two end-body masses, kg (each > 0), instead of --mass-kg")
-    predict.add_argument("--mass-a-kg", type=float, metavar="M_A",
+    predict.add_argument("--mass-a-kg", type=_float, metavar="M_A",
                          help="mass of end body A, the end the attitude vector points to (the upper one), kg (> 0)")
-    predict.add_argument("--mass-b-kg", type=float, metavar="M_B", help="mass of end body B, kg (> 0)")
-    predict.add_argument("--speed-mps", type=float, required=True,
+    predict.add_argument("--mass-b-kg", type=_float, metavar="M_B", help="mass of end body B, kg (> 0)")
+    predict.add_argument("--speed-mps", type=_float, required=True,
                          help="initial separation speed, m/s (> 0; paper: 3 to 6)")
     predict.add_argument("--gravity", choices=GRAVITY, default="linear",
                          help="linear: the paper's Hill gravity (default); exact: inverse-square gravity on each "
                               "end body (needs --mass-a-kg and --mass-b-kg; tether length < half the orbit radius)")
-    predict.add_argument("--drag-kgpm", type=float, default=0.0,
+    predict.add_argument("--drag-kgpm", type=_float, default=0.0,
                          help="quadratic deployer friction k in T = T0 + k v^2, kg/m (>= 0, default 0)")
-    predict.add_argument("--tether-mass-kg", type=float, metavar="KG",
+    predict.add_argument("--tether-mass-kg", type=_float, metavar="KG",
                          help="mass of the whole tether, kg (>= 0, default 0: massless), paid out of body A "
                               "(--mass-a-kg; with --mass-kg only the bodies are taken equal); linear gravity")
     _add_solver_options(predict)
@@ -354,9 +379,9 @@ def build_parser():
                               help="L'0 values, e.g. 0.2:22:101:log")
     sweep_parser.add_argument("--tension", type=parse_values, required=True, metavar="VALUES",
                               help="T0 values, e.g. 0.1:220:101:log")
-    sweep_parser.add_argument("--drag", type=float, default=0.0,
+    sweep_parser.add_argument("--drag", type=_float, default=0.0,
                               help="nondimensional quadratic friction k (>= 0, default 0)")
-    sweep_parser.add_argument("--tether-mass-ratio", type=float, metavar="MU",
+    sweep_parser.add_argument("--tether-mass-ratio", type=_float, metavar="MU",
                               help="tether mass / effective mass of the dry bodies (>= 0, default 0: massless)")
     sweep_parser.add_argument("--out", required=True, help="output file (.npz), written atomically")
     sweep_parser.add_argument("--no-cache", action="store_true", help="neither read nor write the result cache")
@@ -376,9 +401,9 @@ def build_parser():
                     "is checked with a deployment map. Ranges: low:high, or one number for a fixed value. "
                     "Margin e: the design still deploys fully with a speed (1 - e) times and a friction "
                     "(1 + e) times its design value.")
-    design_parser.add_argument("--altitude-km", type=float, required=True,
+    design_parser.add_argument("--altitude-km", type=_float, required=True,
                                help="circular orbit altitude, km (>= 0; paper: 300 to 1200)")
-    design_parser.add_argument("--length-km", type=float, required=True,
+    design_parser.add_argument("--length-km", type=_float, required=True,
                                help="total tether length, km (> 0; paper: 0.1 to 10)")
     design_parser.add_argument("--tension-mN", type=_interval, required=True, metavar="LOW:HIGH",
                                help="deployer friction range, mN (>= 0; paper: 50:200)")
@@ -386,13 +411,13 @@ def build_parser():
                                help="separation speed range, m/s (> 0; paper: 3:6)")
     design_parser.add_argument("--mass-kg", type=_interval, metavar="LOW:HIGH",
                                help="effective mass m_A m_B / (m_A + m_B) range, kg (> 0; paper: 10:17.5)")
-    design_parser.add_argument("--total-mass-kg", type=float, metavar="M",
+    design_parser.add_argument("--total-mass-kg", type=_float, metavar="M",
                                help="total end-body mass, kg (> 0; paper: 70), with --min-body-mass-kg")
-    design_parser.add_argument("--min-body-mass-kg", type=float, metavar="M",
+    design_parser.add_argument("--min-body-mass-kg", type=_float, metavar="M",
                                help="smallest mass of either end body, kg (in (0, M/2]; paper: 12)")
     design_parser.add_argument("--body-masses-kg", type=_interval, nargs=2, metavar=("A_LOW:HIGH", "B_LOW:HIGH"),
                                help="independent ranges of the two end-body masses, kg (each > 0)")
-    design_parser.add_argument("--margin", type=float, default=0.0,
+    design_parser.add_argument("--margin", type=_float, default=0.0,
                                help="required margin e, in [0, 1) (default 0: just full deployment)")
     _add_solver_options(design_parser)
     design_parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -416,9 +441,10 @@ OPTION_NAMES = {
 """Library parameter names → the CLI options they come from, per command (issue 18: messages name options)."""
 
 
-def option_names(command, message):
-    """``message`` with the library's parameter names replaced by the options of ``command``."""
-    names = {**OPTION_NAMES["solver"], **OPTION_NAMES.get(command, {})}
+def option_names(command, message, names=None):
+    """``message`` with the library's parameter names replaced by the options of ``command`` (and by ``names``, the
+    options of this very call: an effective mass from the two body masses, say)."""
+    names = {**OPTION_NAMES["solver"], **OPTION_NAMES.get(command, {}), **(names or {})}
     for name in sorted(names, key=len, reverse=True):
         message = re.sub(rf"(?<![\w'-]){re.escape(name)}(?![\w])", names[name], message)
     return message
@@ -452,11 +478,13 @@ def main(argv=None):
     argv = _join_negative_values(parser, list(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
     prefix = f"tetherlib {args.command}"
+    # Everything said on stderr goes through write_stderr: with stderr closed (`2>&-`) or full it is dropped,
+    # and the result is still written (print(file=None) would put it into stdout, a failed write would stop here).
     if _environment.PROBLEM is not None:
-        print(f"{prefix}: error: {_environment.PROBLEM}", file=sys.stderr)
+        write_stderr(f"{prefix}: error: {_environment.PROBLEM}\n")
         return 2
     if sys.stdout is None:  # `tetherlib ... >&-`: say so before any work, as cat and ls do
-        print(f"{prefix}: error: cannot write the output: standard output is closed", file=sys.stderr)
+        write_stderr(f"{prefix}: error: cannot write the output: standard output is closed\n")
         return 1
     with warnings.catch_warnings(), _announce_compiling():
         warnings.showwarning = _one_line_warning(args.command)
@@ -464,16 +492,16 @@ def main(argv=None):
             report = args.run(args)
         except (ValueError, ImportError, ConnectionError) as error:
             message = " ".join(str(error).split())
-            print(f"{prefix}: error: {option_names(args.command, message)}", file=sys.stderr)
+            write_stderr(f"{prefix}: error: {option_names(args.command, message, getattr(args, 'names', None))}\n")
             return 2
         except KeyboardInterrupt:
             resume = ("; the chunks finished so far are in the cache: the same command resumes"
                       if args.command == "sweep" and not args.no_cache else "")
-            print(f"\n{prefix}: interrupted{resume}", file=sys.stderr)
+            write_stderr(f"\n{prefix}: interrupted{resume}\n")
             return 130
         except OSError as error:  # the environment, after the checks: a full disk, a vanished folder
-            print(f"{prefix}: error: {error.strerror or error}" + (f": {error.filename}" if error.filename else ""),
-                  file=sys.stderr)
+            write_stderr(f"{prefix}: error: {error.strerror or error}"
+                         + (f": {error.filename}" if error.filename else "") + "\n")
             return 1
     try:
         _print_output(args, report)
@@ -485,28 +513,58 @@ def main(argv=None):
         return 128 + 13
     except OSError as error:  # `> /dev/full`: one line, exit 1, as coreutils do
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        print(f"{prefix}: error: cannot write the output: {error.strerror or error}", file=sys.stderr)
+        write_stderr(f"{prefix}: error: cannot write the output: {error.strerror or error}\n")
         return 1
     return 0
 
 
 def _print_output(args, report):
-    if args.json:
+    if args.json:  # ASCII whatever the names in it (json.dumps escapes the rest)
         reasons = undefined_reasons(report if "attitudes" in report else {"failed": 0, "attitudes": 0})
         print(json.dumps(strict_json(report, reasons), allow_nan=False))
     elif args.command == "design":
-        print(format_design(report))
+        _print_text(format_design(report))
     elif args.command == "sweep":
-        print(format_sweep(report))
+        _print_text(format_sweep(report))
     else:
-        print(format_map(report))
+        _print_text(format_map(report))
+
+
+def _escape(error):
+    """Codec error handler ``tetherlib.escape``: a character the output's encoding lacks as ``\\xe9`` (``\\u…``
+    beyond Latin-1), and a byte of a file name that was no text (a surrogate escape, PEP 383) as the byte,
+    ``\\xff``: the name as ``ls -b`` shows it."""
+    text = error.object[error.start:error.end]
+    return "".join(f"\\x{ord(c) - 0xDC00:02x}" if 0xDC80 <= ord(c) <= 0xDCFF
+                   else c.encode("ascii", "backslashreplace").decode("ascii") for c in text), error.end
+
+
+codecs.register_error("tetherlib.escape", _escape)
+
+
+def _print_text(text):
+    """Print ``text`` on stdout; a character its encoding cannot write (an ``--out`` named ``é.npz`` with
+    ``PYTHONIOENCODING=ascii``) is escaped (:func:`_escape`) rather than lost to a ``UnicodeEncodeError`` after
+    the work was done and written."""
+    try:
+        print(text)
+    except UnicodeEncodeError:  # raised before anything is written: the whole text is encoded at once
+        encoding = sys.stdout.encoding or "ascii"
+        print(text.encode(encoding, "tetherlib.escape").decode(encoding))
 
 
 def _one_line_warning(command):
-    """A ``warnings.showwarning`` that prints ``tetherlib COMMAND: warning: ...`` on one line of stderr."""
+    """A ``warnings.showwarning`` that prints ``tetherlib COMMAND: warning: ...`` on one line of stderr; dropped
+    when stderr cannot be written (closed or full), as Python's own ``showwarning`` drops it."""
     def show(message, category, filename, lineno, file=None, line=None):
         text = " ".join(str(message).split())
-        print(f"tetherlib {command}: warning: {text}", file=sys.stderr if file is None else file)
+        if file is None:
+            write_stderr(f"tetherlib {command}: warning: {text}\n")
+            return
+        try:
+            file.write(f"tetherlib {command}: warning: {text}\n")
+        except (OSError, ValueError):
+            pass
     return show
 
 
@@ -516,7 +574,7 @@ COMPILING = "compiling kernels (first run only)"
 
 def _announce_compiling():
     """A context in which :data:`COMPILING` is said once on stderr if numba compiles a kernel (a cold cache)."""
-    return compiles_announced(lambda: print(COMPILING, file=sys.stderr, flush=True))
+    return compiles_announced(lambda: write_stderr(COMPILING + "\n"))
 
 
 if __name__ == "__main__":

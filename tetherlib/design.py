@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import (
+    check_flag,
     check_initial_length,
     check_nonnegative,
     check_number,
@@ -268,7 +269,7 @@ def design_point(altitude_m, length_m, tension_N, mass_kg, speed_mps, margin=0.0
     """
     options = _options(step_deg, rtol, atol, initial_length, formulation)
     return _point(altitude_m, length_m, tension_N, mass_kg, speed_mps, _required_margin(margin), body_masses_kg,
-                  options, verify)
+                  options, check_flag("verify", verify))
 
 
 def _options(step_deg, rtol, atol, initial_length, formulation):
@@ -477,6 +478,7 @@ def design(altitude_m, length_m, tension_range_N, speed_range_mps, mass_range_kg
     points = check_whole("points", points, 2, 401)
     mass_points = check_whole("mass_points", mass_points, 1, 50)
     resolution_N = check_positive("resolution_N", resolution_N)
+    verify = check_flag("verify", verify)
     l0 = options.initial_length
 
     omega = orbital_rate(altitude_m)

@@ -42,6 +42,7 @@ from ._validation import (
     check_number,
     check_pair,
     check_positive,
+    check_relative_tolerance,
 )
 from .core.constants import INITIAL_LENGTH
 from .core.equations import jacobi_integral_cartesian
@@ -238,14 +239,15 @@ def onset(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *, initia
     step_deg, rtol, atol, initial_length
         As for :func:`tetherlib.deployment_map`.
     relative_tolerance : float
-        Relative width of the final bracket, in (0, 0.1].
+        Relative width of the final bracket, in [ε, 0.1] with ε = 2⁻⁵² ≈ 2.2e-16: no bisection on floats gets
+        narrower (:data:`~tetherlib._validation.BISECTION_TOLERANCE_MIN`).
 
     Returns
     -------
     Onset
     """
     tension = check_positive("tension", tension)
-    relative_tolerance = check_number("relative_tolerance", relative_tolerance, 0.0, 0.1, low_open=True)
+    relative_tolerance = check_relative_tolerance("relative_tolerance", relative_tolerance)
     initial_length = _initial_length(initial_length)
     options = Options(rtol=rtol, atol=atol, initial_length=initial_length, step_deg=step_deg)
     bound = onset_bound(tension, initial_length)
@@ -338,14 +340,14 @@ def threshold_map(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *
     step_deg, rtol, atol, initial_length, max_steps
         As for :func:`tetherlib.deployment_map`.
     relative_tolerance : float
-        Relative bracket width, in (0, 0.1].
+        Relative bracket width, in [ε, 0.1] (ε ≈ 2.2e-16, as for :func:`onset`).
 
     Returns
     -------
     ThresholdMap
     """
     tension = check_positive("tension", tension)
-    relative_tolerance = check_number("relative_tolerance", relative_tolerance, 0.0, 0.1, low_open=True)
+    relative_tolerance = check_relative_tolerance("relative_tolerance", relative_tolerance)
     options = Options(rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps, step_deg=step_deg)
     angles = attitude_angles(options.step_deg)
     reduced = options.reduced_grid()
@@ -359,6 +361,8 @@ def threshold_map(tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *
 
     low = np.full(count, max(onset_bound(tension, options.initial_length), 1e-6))
     high = np.full(count, 1.001 * full_speed)
+    options.check_kernel_range(high, tension, names={  # as compute_map does for onset's maps
+        "lp0": f"the bisection's top speed 1.001 x full_deployment_speed(tension={tension:g})"})
     for _ in range(60):
         short = ~full(high)
         if not short.any():

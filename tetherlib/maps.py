@@ -11,7 +11,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_array, check_pair, check_same_length, check_step_deg
+from ._validation import (
+    check_array,
+    check_attitudes_memory,
+    check_map_memory,
+    check_pair,
+    check_same_length,
+    check_step_deg,
+)
 from .core.constants import INITIAL_LENGTH
 from .core.grid import attitude_angles
 from .core.stepper import FAILED, FULL, STOPPED
@@ -21,8 +28,14 @@ from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
 
 
 def attitude_grid(step_deg=5.0):
-    """IP angles θ₀ (or φ₀) in degrees from −90 to 90 inclusive in steps of ``step_deg`` (a divisor of 90)."""
-    return attitude_angles(check_step_deg(step_deg))
+    """IP angles θ₀ (or φ₀) in degrees from −90 to 90 inclusive in steps of ``step_deg`` (a divisor of 90).
+
+    The axis of a θ₀ × φ₀ grid, so ``step_deg`` must make a grid within the memory budget, as for
+    :func:`deployment_map` (:func:`~tetherlib._validation.check_map_memory`).
+    """
+    step_deg = check_step_deg(step_deg)
+    check_map_memory(step_deg)
+    return attitude_angles(step_deg)
 
 
 END_ATTITUDE = ("end_pitch_deg", "end_roll_deg", "end_pitch_rate", "end_roll_rate")
@@ -255,7 +268,8 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     lp0, tension : float
         L̃′₀ (> 0) and T̃₀ (≥ 0), Eq. (7).
     pitch_deg, roll_deg : array_like
-        Equal-length arrays of θ₀ and φ₀ in degrees, each in [−90, 90].
+        Equal-length arrays of θ₀ and φ₀ in degrees, each in [−90, 90], as many as fit the memory budget
+        (:func:`~tetherlib._validation.check_attitudes_memory`; a masked array only with no entry masked).
     rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction, tether_mass_ratio
         As for :func:`deployment_map`.
 
@@ -268,9 +282,13 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     options = Options(rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps,
                       formulation=formulation, gravity=gravity, length_ratio=length_ratio,
                       mass_fraction=mass_fraction, tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=None)
+    for name, values in (("pitch_deg", pitch_deg), ("roll_deg", roll_deg)):  # before check_array copies them
+        if isinstance(values, np.ndarray):
+            check_attitudes_memory(f"len({name})", values.size)
     pitch_deg = check_array("pitch_deg", pitch_deg, -90.0, 90.0)
     roll_deg = check_array("roll_deg", roll_deg, -90.0, 90.0)
     check_same_length(("pitch_deg", "roll_deg"), pitch_deg, roll_deg)
+    check_attitudes_memory("len(pitch_deg)", pitch_deg.size)  # a list: its entries are in memory already
     options.check_kernel_range(lp0, tension)
     run = integrate_tasks(np.array([lp0]), np.array([tension]), np.zeros(pitch_deg.size, dtype=np.int64),
                           pitch_deg, roll_deg, options)

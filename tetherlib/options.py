@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from ._validation import (
     check_choice,
+    check_flag,
     check_fraction,
     check_initial_length,
     check_kernel_range,
@@ -120,7 +121,7 @@ class Options:
         if self.step_deg is not None:
             values["step_deg"] = check_step_deg(self.step_deg)
             check_map_memory(values["step_deg"])
-        values["use_symmetry"] = bool(self.use_symmetry)
+        values["use_symmetry"] = check_flag("use_symmetry", self.use_symmetry)
         for name, value in values.items():
             object.__setattr__(self, name, value)
 

@@ -10,7 +10,7 @@ Eq. (7) folds them into
 
 import math
 
-from ._validation import RADIUS_MAX_M, check_altitude, check_nonnegative, check_number, check_pair, check_positive
+from ._validation import FLOAT_TINY, RADIUS_MAX_M, check_altitude, check_nonnegative, check_number, check_pair, check_positive
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
 
 
@@ -38,10 +38,19 @@ def orbital_rate(altitude_m, mu_m3ps2=EARTH_MU_M3PS2, earth_radius_m=EARTH_RADIU
 
 
 def effective_mass(mass_a_kg, mass_b_kg):
-    """Effective mass m̄ = m_A m_B / (m_A + m_B), kg (nomenclature)."""
+    """Effective mass m̄ = m_A m_B / (m_A + m_B), kg (nomenclature).
+
+    Formed as written wherever the product m_A m_B is a normal float (the bits every result was computed
+    with); where it overflows or underflows (masses beyond about 1e154 kg, or below 1e-154 kg), as
+    m/(1 + m/M) with m ≤ M the two masses, which neither overflows nor loses m̄ to the underflow.
+    """
     mass_a_kg = check_positive("mass_a_kg", mass_a_kg)
     mass_b_kg = check_positive("mass_b_kg", mass_b_kg)
-    return mass_a_kg * mass_b_kg / (mass_a_kg + mass_b_kg)
+    product = mass_a_kg * mass_b_kg
+    if math.isfinite(product) and product >= FLOAT_TINY:
+        return product / (mass_a_kg + mass_b_kg)
+    small, large = sorted((mass_a_kg, mass_b_kg))
+    return small / (1.0 + small / large)
 
 
 def length_ratio(altitude_m, length_m, earth_radius_m=EARTH_RADIUS_M):

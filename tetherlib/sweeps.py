@@ -22,7 +22,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import cache as disk_cache
-from ._validation import BYTES_PER_PAIR, BYTES_PER_TRAJECTORY, check_array, check_memory, check_number, check_whole
+from ._streams import STDERR
+from ._validation import (
+    BYTES_PER_PAIR,
+    BYTES_PER_TRAJECTORY,
+    check_array,
+    check_flag,
+    check_memory,
+    check_number,
+    check_whole,
+)
 from .core.constants import INITIAL_LENGTH
 from .core.grid import attitude_angles
 from .core.stepper import FAILED, FULL
@@ -214,6 +223,8 @@ def compute_sweep(lp0_values, tension_values, options, *, keep_maps=False, progr
     """
     lp0_values = check_array("lp0_values", lp0_values, 0.0, math.inf, low_open=True, high_open=True)
     tension_values = check_array("tension_values", tension_values, 0.0, math.inf, high_open=True)
+    keep_maps, progress, cache = (check_flag(name, value) for name, value in
+                                  (("keep_maps", keep_maps), ("progress", progress), ("cache", cache)))
     options.check_kernel_range(lp0_values, tension_values, names={"lp0": "lp0_values", "tension": "tension_values"})
     angles = attitude_angles(options.step_deg)
     side = angles.size
@@ -335,8 +346,9 @@ def _run_chunks(chunks, options, keep_maps, map_shape, cache, scheduler, progres
     with contextlib.ExitStack() as stack:
         if scheduler is not None and todo:  # connect (or fail, in scheduler_timeout) before the bar starts
             scheduler = stack.enter_context(connect(scheduler, scheduler_timeout))
+        # file=STDERR: a closed or full stderr loses the bar, not the sweep (tetherlib._streams)
         bar = stack.enter_context(tqdm(total=len(chunks), initial=len(chunks) - len(todo), desc="sweep chunks",
-                                       unit="chunk", disable=not show_progress(progress)))
+                                       unit="chunk", disable=not show_progress(progress), file=STDERR))
 
         def finished(j, arrays):
             nonlocal writable

@@ -2,12 +2,25 @@
 
 Each chapter's first cell after its parameters calls :func:`check_parameters`
 with every parameter it takes, so a bad value fails there with the library's
-one-line ``ValueError`` instead of deep inside a computation.
+one-line ``ValueError`` instead of deep inside a computation.  That includes the
+memory budget (``TETHERLIB_MEMORY_BUDGET_GIB``): a grid step whose grid of initial
+attitudes, or a number of Monte Carlo samples whose trajectories, would not fit is
+refused there, by the library's own rule (:func:`tetherlib._validation.check_map_memory`,
+:func:`~tetherlib._validation.check_attitudes_memory`), not found out by a
+``MemoryError`` or the machine's swap in a later cell.
 """
 
 import math
 
-from tetherlib._validation import check_number, check_positive, check_step_deg, check_tolerances, check_whole
+from tetherlib._validation import (
+    check_attitudes_memory,
+    check_map_memory,
+    check_number,
+    check_positive,
+    check_step_deg,
+    check_tolerances,
+    check_whole,
+)
 
 
 def _at_least_zero(name, value):
@@ -19,7 +32,13 @@ def _whole(low, high):
 
 
 def _grid_step(name, value):
-    return check_step_deg(value, name)
+    step_deg = check_step_deg(value, name)
+    check_map_memory(step_deg, name)
+    return step_deg
+
+
+def _samples(name, value):
+    return check_attitudes_memory(name, check_whole(name, value, 10, 10**7), "samples")
 
 
 def _angle(name, value):
@@ -31,7 +50,7 @@ RULES = {
     "log_points": _whole(2, 401),
     "grid_points": _whole(2, 60),
     "points": _whole(2, 40),
-    "samples": _whole(10, 10**7),
+    "samples": _samples,
     "altitude_km": _at_least_zero,
     "length_km": check_positive,
     "tension_mN": _at_least_zero,
