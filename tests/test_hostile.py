@@ -603,7 +603,9 @@ def test_a_bad_numba_thread_count_is_one_line_not_a_traceback(threads):
 
 from studies.chapters import check_parameters  # noqa: E402 — the book's parameter checks (pythonpath: book)
 from tetherlib import full_deployment  # noqa: E402
-from tetherlib._validation import BISECTION_TOLERANCE_MIN  # noqa: E402
+
+BISECTION_TOLERANCE_MIN = sys.float_info.epsilon
+"""2⁻⁵², the narrowest relative bracket of a bisection on floats (_validation.BISECTION_TOLERANCE_MIN)."""
 from tetherlib.design import design_point  # noqa: E402
 
 
@@ -632,8 +634,8 @@ UNMEETABLE = [(function, tolerance) for function in ("onset_speed", "threshold_m
 
 @pytest.mark.parametrize("function, tolerance", UNMEETABLE)
 def test_a_relative_tolerance_no_bisection_meets_is_refused_up_front(function, tolerance, bounded_bisection):
-    """Below ε = 2⁻⁵² two adjacent floats are a bracket wider than the tolerance, whose midpoint is one of its ends:
-    the loop went on for ever (issue 31, item 1). Refused before any integration."""
+    """Below ε = 2⁻⁵² two adjacent floats are a bracket wider than the tolerance, whose midpoint is one of its
+    ends: the loop went on for ever (issue 31, item 1). Refused before any integration."""
     with pytest.raises(ValueError, match=r"^relative_tolerance must be in \[2\.22045e-16, 0\.1\]: .*bisection cannot "
                                          rf"narrow it further; got {re.escape(repr(float(tolerance)))}$"):
         getattr(full_deployment, function)(1.0, 45, relative_tolerance=tolerance)
@@ -652,7 +654,8 @@ MEMORY_CASES = [  # (what, budget GiB or None for the default, call, message)
      r"^step_deg = 0\.02 makes a 9001 x 9001 grid of initial attitudes, about 19\.3 GiB, over the memory budget"),
     ("chapter step_deg 1e-9", None, lambda: check_parameters(step_deg=1e-9),
      r"^step_deg = 1e-09 makes a 180000000001 x 180000000001 grid"),
-    ("chapter fine_step_deg", None, lambda: check_parameters(step_deg=5.0, fine_step_deg=0.04), r"^fine_step_deg = 0\.04"),
+    ("chapter fine_step_deg", None, lambda: check_parameters(step_deg=5.0, fine_step_deg=0.04),
+     r"^fine_step_deg = 0\.04"),
     ("chapter sensitivity_step_deg", 0.01, lambda: check_parameters(sensitivity_step_deg=0.5),
      r"^sensitivity_step_deg = 0\.5 makes a 361 x 361 grid"),
     ("chapter elastic_step_deg", 0.001, lambda: check_parameters(elastic_step_deg=1.0), r"^elastic_step_deg = 1\.0"),
@@ -793,11 +796,13 @@ CLI_MESSAGE_CASES = [  # (argv, fragments of the one line, what it must not say)
      ["T0 = --tension-mN / (the effective mass of --mass-a-kg and --mass-b-kg x --length-km", "overflows"],
      ["--mass-kg", "mass_kg"]),
     (replace(PREDICT, "--mass-kg", "1e-320"), ["T0 = --tension-mN / (--mass-kg x --length-km"], []),  # given: named
-    (PREDICT[:PREDICT.index("--mass-kg")] + PREDICT[PREDICT.index("--mass-kg") + 2:] + ["--masses-kg", "1e300", "1e-320"],
+    (PREDICT[:PREDICT.index("--mass-kg")] + PREDICT[PREDICT.index("--mass-kg") + 2:]
+     + ["--masses-kg", "1e300", "1e-320"],
      ["the effective mass of --masses-kg"], ["--mass-kg "]),
     # an --out name the file system cannot hold, refused before the work
-    (sweep_args("a" * 296 + ".npz"), ["--out cannot be written: its file name 'aaaa", "is 300 bytes long, over the "
-                                      "241 that fit (255, this file system's limit, less 14 for the temporary file"], []),
+    (sweep_args("a" * 296 + ".npz"), ["--out cannot be written: its file name 'aaaa", "is 300 bytes long, over "
+                                      "the 241 that fit (255, this file system's limit, less 14 for the temporary "
+                                      "file"], []),
     (sweep_args("a" * 246 + ".npz"), ["is 250 bytes long, over the 241 that fit"], []),
     (sweep_args("b" * 300 + "/maps.npz"), ["its folder name 'bbbb", "is 300 bytes long, over the 255 that fit"], []),
 ]
@@ -857,13 +862,19 @@ def test_a_full_disk_names_the_file_it_could_not_write(capsys, tmp_path, monkeyp
 
 API_MESSAGE_CASES = [
     (lambda: tetherlib.deployment_map(10**400, 1.0, step_deg=45),
-     r"^lp0 must be a real number in \(0, inf\), got a 401-digit integer too large for a float \(the largest is "
+     r"^lp0 must be a real number in \(0, inf\), got an integer of 401 digits, too large for a float \(the largest is "
      r"1\.798e\+308\)$"),
-    (lambda: tetherlib.deployment_map(1.0, -10**400, step_deg=45), r"^tension must be .* 401-digit integer too large"),
+    (lambda: tetherlib.deployment_map(1.0, -10**400, step_deg=45),
+     r"^tension must be .* an integer of 401 digits, too large"),
     (lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=45, rtol=10**400), r"^rtol must be .* too large for a float"),
+    (lambda: tetherlib.deployment_map(10**5000, 1.0, step_deg=45),
+     r"^lp0 .* an integer of about 5000 digits, too large"),
+    (lambda: tetherlib.log_values(0.2, 22, 10**5000),
+     r"^count must be a whole number in \[1, 1000000\], got an integer of about 5000 digits$"),
     (lambda: tetherlib.trajectory(1.0, 1.0, 0.0, 0.0, max_step=10**400),
-     r"^max_step must be a real number in \(0, inf\], got a 401-digit integer too large for a float"),
-    (lambda: tetherlib.trajectory(1.0, 1.0, 0.0, 0.0, max_step=True), r"^max_step must be a number in \(0, inf\], got True"),
+     r"^max_step must be a real number in \(0, inf\], got an integer of 401 digits, too large for a float"),
+    (lambda: tetherlib.trajectory(1.0, 1.0, 0.0, 0.0, max_step=True),
+     r"^max_step must be a number in \(0, inf\], got True"),
     (lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=45, rtol=0.0), r"^rtol must be in \[1e-13, 0\.1\), got 0\.0$"),
     (lambda: tetherlib.sweep([1.0], [1.0], step_deg=45, progress=False, cache="no"),
      r"^cache must be True or False, got 'no'$"),
@@ -889,8 +900,9 @@ API_MESSAGE_CASES = [
 
 @pytest.mark.parametrize("call, match", API_MESSAGE_CASES)
 def test_api_messages_name_the_parameter_and_what_it_received(call, match, cache_dir):
-    """Issue 31, item 8, in Python: 10**400 was an OverflowError naming nothing; cache='no' and keep_maps='yes' were
-    taken as true; a masked array's mask was dropped (its hidden values used). A float 0.0 is "0.0" (kept)."""
+    """Issue 31, item 8, in Python: 10**400 was an OverflowError naming nothing (10**5000 a ValueError of int's);
+    cache='no' and keep_maps='yes' were taken as true; a masked array's mask was dropped (its hidden values used).
+    A float 0.0 is "0.0" (kept)."""
     with pytest.raises(ValueError, match=match) as error:
         call()
     assert "\n" not in str(error.value)

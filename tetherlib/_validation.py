@@ -44,8 +44,8 @@ def _as_float(name, value, where):
     try:
         return float(value)
     except OverflowError:
-        size = f"{len(str(abs(value)))}-digit integer" if isinstance(value, int) else "number"
-        raise ValueError(f"{name} must be a real number {where}, got a {size} too large for a float "
+        size = f"an integer of {_digits(value)} digits" if isinstance(value, int) else "a number"
+        raise ValueError(f"{name} must be a real number {where}, got {size}, too large for a float "
                          f"(the largest is {FLOAT_MAX:.4g})") from None
 
 
@@ -191,15 +191,27 @@ def check_tolerances(rtol, atol):
 def check_whole(name, value, low, high):
     """A whole number (an int, not a bool or a float) in [low, high]; returned as int."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be a whole number in [{low}, {high}], got {value!r}")
+        raise ValueError(f"{name} must be a whole number in [{low}, {high}], got {_short(value)}")
     if not low <= value <= high:
-        raise ValueError(f"{name} must be a whole number in [{low}, {high}], got {value!r}")
+        raise ValueError(f"{name} must be a whole number in [{low}, {high}], got {_short(value)}")
     return int(value)
 
 
 def _short(values, limit=60):
-    text = repr(values)
+    """``repr(values)``, cut at ``limit`` characters (an int too long for ``repr``, over 4300 digits, by its size)."""
+    try:
+        text = repr(values)
+    except ValueError:  # sys.get_int_max_str_digits()
+        return f"an integer of {_digits(values)} digits"
     return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _digits(value):
+    """The decimal digits of the int ``value`` (about, beyond the 4300 that ``str`` converts)."""
+    try:
+        return str(len(str(abs(value))))
+    except ValueError:
+        return f"about {round(abs(value).bit_length() * math.log10(2))}"
 
 
 def check_initial_length(initial_length, name="initial_length"):

@@ -288,7 +288,7 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     pitch_deg = check_array("pitch_deg", pitch_deg, -90.0, 90.0)
     roll_deg = check_array("roll_deg", roll_deg, -90.0, 90.0)
     check_same_length(("pitch_deg", "roll_deg"), pitch_deg, roll_deg)
-    check_attitudes_memory("len(pitch_deg)", pitch_deg.size)  # a list: its entries are in memory already
+    check_attitudes_memory("len(pitch_deg)", pitch_deg.size)  # lists too (their entries take more than this copy)
     options.check_kernel_range(lp0, tension)
     run = integrate_tasks(np.array([lp0]), np.array([tension]), np.zeros(pitch_deg.size, dtype=np.int64),
                           pitch_deg, roll_deg, options)

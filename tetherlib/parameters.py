@@ -10,7 +10,15 @@ Eq. (7) folds them into
 
 import math
 
-from ._validation import FLOAT_TINY, RADIUS_MAX_M, check_altitude, check_nonnegative, check_number, check_pair, check_positive
+from ._validation import (
+    FLOAT_TINY,
+    RADIUS_MAX_M,
+    check_altitude,
+    check_nonnegative,
+    check_number,
+    check_pair,
+    check_positive,
+)
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M
 
 
