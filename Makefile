@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 export TETHERLIB_CACHE_DIR ?= $(CURDIR)/.cache/tetherlib
 
-.PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab bytecode
+.PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab lab-refresh bytecode
 
 ## The venv from requirements.txt, installed by uv (pinned below, put into the venv by pip), which fetches and
 ## unpacks the requirements in parallel, several times faster than pip; pip is the fallback when uv fails. One line
@@ -50,13 +50,33 @@ book: $(STAMP) node_modules bytecode
 test: $(STAMP) node_modules browser-deps bytecode
 	$(PY) -m pytest --durations=15
 
-## JupyterLab on the book's notebooks: server, widget front-ends and the python3 kernel all from .venv
-## (jupyter_client runs a kernelspec's "python" as the server's own interpreter). Options: LAB_ARGS="--no-browser --port=8899".
+## JupyterLab on a working copy of the book's chapters: lab/ (git-ignored), made from book/ on first use by
+## tools/lab_workspace.py, which keeps a reader's edits (`make lab-refresh` makes copies afresh, asking first for an
+## edited one). Server, widget front-ends, jupyterlab-myst and the python3 kernel all from .venv (jupyter_client runs a
+## kernelspec's "python" as the server's own interpreter); the kernels import the book's studies from book/.
+## tools/jupyterlab/: the settings' defaults (no news pop-up, no update check) and the extension that fills in the
+## book's glue, numbers and captions; JupyterLab's layout is kept in .cache/jupyterlab. Widgets are saved as a note,
+## without their state (tools/lab_workspace.py). Options: LAB_ARGS="--no-browser --port=8899" (options not set here),
+## LAB_ROOT, LAB_WORKSPACES.
 LAB_ARGS ?=
-LAB_ROOT ?= $(CURDIR)/book
+LAB_ROOT ?= $(CURDIR)/lab
+LAB_CONFIG := $(CURDIR)/tools/jupyterlab
+LAB_WORKSPACES ?= $(CURDIR)/.cache/jupyterlab/workspaces
 lab: $(STAMP) bytecode
-	JUPYTER_PREFER_ENV_PATH=1 PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/jupyter-lab --ServerApp.root_dir="$(LAB_ROOT)" \
-	    --MappingKernelManager.default_kernel_name=python3 $$( [ "$$(id -u)" = 0 ] && echo --allow-root ) $(LAB_ARGS)
+	@$(PY) tools/lab_workspace.py prepare "$(LAB_ROOT)"
+	JUPYTER_PREFER_ENV_PATH=1 PATH="$(CURDIR)/$(VENV)/bin:$$PATH" \
+	    PYTHONPATH="$(CURDIR)/book:$(CURDIR)/tools$${PYTHONPATH:+:$$PYTHONPATH}" \
+	    $(VENV)/bin/jupyter-lab --ServerApp.root_dir="$(LAB_ROOT)" \
+	    --MappingKernelManager.default_kernel_name=python3 --ContentsManager.pre_save_hook=lab_workspace.without_widget_state \
+	    --LabApp.app_settings_dir="$(LAB_CONFIG)/settings" --LabApp.extra_labextensions_path="$(LAB_CONFIG)/labextensions" \
+	    --LabApp.workspaces_dir="$(LAB_WORKSPACES)" \
+	    $$( [ "$$(id -u)" = 0 ] && echo --allow-root ) $(LAB_ARGS)
+
+## The working copy's chapters made afresh from book/ (CHAPTERS="05_explorer 02_dimensional" for some); an edited
+## copy only after asking, and kept in lab/.replaced/.
+CHAPTERS ?=
+lab-refresh: $(STAMP)
+	@$(PY) tools/lab_workspace.py refresh "$(LAB_ROOT)" $(CHAPTERS)
 
 ## The fast subset while developing.
 test-quick: $(STAMP) bytecode
