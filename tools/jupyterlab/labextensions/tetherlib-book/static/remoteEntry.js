@@ -102,14 +102,16 @@
 
   function formatFloat(value, spec) {
     var m = /^([+\- ]?)(,?)(?:\.(\d+))?([eEfFgG%])$/.exec(spec);
-    if (!m || !isFinite(value)) {
+    if (!m) {
       return null;
     }
     var sign = m[1], grouping = m[2] === ",", type = m[4];
     var precision = m[3] === undefined ? 6 : parseInt(m[3], 10);
-    var negative = value < 0 || Object.is(value, -0);
+    var negative = value < 0 || Object.is(value, -0);  // NaN's sign is not kept: Python shows "nan"
     var x = Math.abs(value), body;
-    if (type === "%") {
+    if (!isFinite(type === "%" ? x * 100 : x)) {
+      body = (isNaN(x) ? "nan" : "inf") + (type === "%" ? "%" : "");
+    } else if (type === "%") {
       body = fixedDigits(x * 100, precision) + "%";
     } else if (type === "f" || type === "F") {
       body = fixedDigits(x, precision);
@@ -158,6 +160,16 @@
     return null;
   }
 
+  function pythonFloat(text) {
+    // float(text) for a text literal_eval does not read as a number: inf, nan, digits with underscores
+    var t = text.trim().toLowerCase().replace(/(\d)_(?=\d)/g, "$1");
+    var special = /^([+-]?)(inf|infinity|nan)$/.exec(t);
+    if (special) {
+      return special[2] === "nan" ? NaN : special[1] === "-" ? -Infinity : Infinity;
+    }
+    return /^[+-]?(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$/.test(t) ? Number(t) : null;
+  }
+
   function formatGlued(text, spec) {
     // myst-nb's format_plain_text: literal_eval, then format(value, spec); the text itself if that fails
     var value = literal(text);
@@ -167,11 +179,12 @@
       }
       return text.trim();
     }
-    if (value && value.number !== undefined) {
+    var number = value && value.number !== undefined ? value.number : pythonFloat(value && value.string !== undefined ? value.string : text);
+    if (number !== null) {
       if (/^[+\- ]?,?d$/.test(spec)) {
-        return formatFloat(Math.round(value.number), spec.replace(/d$/, ".0f"));
+        return formatFloat(Math.trunc(number), spec.replace(/d$/, ".0f"));
       }
-      var formatted = formatFloat(value.number, spec);
+      var formatted = formatFloat(number, spec);
       if (formatted !== null) {
         return formatted;
       }
