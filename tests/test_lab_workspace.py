@@ -118,6 +118,10 @@ def test_the_working_copy_keeps_a_readers_edits(small_book, tmp_path):
     (workspace / "02_b.ipynb").unlink()
     (workspace / "02_b.ipynb").write_text(notebook(("markdown", "# mine")))
     (workspace / lab_workspace.RECORD).unlink()              # files it did not make count as edited
+    said.clear()
+    assert lab_workspace.prepare(workspace, out=said.append) == {"01_a.ipynb": "foreign", "02_b.ipynb": "foreign"}
+    assert "mine" in (workspace / "02_b.ipynb").read_text() and any("not a copy make lab made" in x for x in said)
+    (workspace / lab_workspace.RECORD).unlink()
     assert lab_workspace.refresh(workspace, ["02_b.ipynb"], ask=lambda q: False, out=said.append) == {
         "02_b.ipynb": "kept"}
     with pytest.raises(SystemExit, match="not a chapter"):

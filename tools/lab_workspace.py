@@ -97,14 +97,14 @@ def _save_record(workspace, record):
 
 
 def state(workspace, name, record):
-    """One copy's state: "missing", "unedited" (its cells as copied), "edited", and whether ``book/`` has
-    changed since the copy was made (a copy this script did not make counts as edited and stale)."""
+    """One copy's state: "missing", "unedited" (its cells as copied) or "edited", and whether ``book/`` has
+    changed since the copy was made (None for a file this script did not make, which counts as edited)."""
     copy, source = workspace / name, BOOK / name
     if not copy.exists():
         return "missing", True
     entry = record.get(name)
     if not isinstance(entry, dict):
-        return "edited", True
+        return "edited", None
     stale = entry.get("book") != _digest(source.read_bytes())
     return ("unedited" if cells_digest(copy) == entry.get("cells") else "edited"), stale
 
@@ -134,6 +134,8 @@ def prepare(workspace, out=print):
             done[name] = "updated"
         elif status == "edited" and stale:
             done[name] = "kept"
+        elif status == "edited" and stale is None:
+            done[name] = "foreign"
     _save_record(workspace, record)
     (workspace / "README.md").write_text(README)
     copied = [name for name, what in done.items() if what == "copied"]
@@ -145,6 +147,9 @@ def prepare(workspace, out=print):
         elif what == "kept":
             out(f"{_shown(workspace / name)}: your edits kept; book/{name} has changed since "
                 f"(make lab-refresh CHAPTERS={Path(name).stem} replaces it, after asking)")
+        elif what == "foreign":
+            out(f"{_shown(workspace / name)}: kept as it is (not a copy make lab made; "
+                f"make lab-refresh CHAPTERS={Path(name).stem} replaces it, after asking)")
     return done
 
 

@@ -331,7 +331,7 @@
       var span = spans.splice(at, 1)[0];
       var cut = role.body.lastIndexOf(":");
       var key = role.body, spec = "";
-      if (role.type !== "md" && cut > 0) {
+      if (cut > 0 && (role.type !== "md" || /^(commonmark|gfm|myst)$/.test(role.body.slice(cut + 1)))) {
         key = role.body.slice(0, cut);
         spec = role.body.slice(cut + 1);
       }
@@ -524,8 +524,13 @@
       style.textContent = STYLE;
       document.head.appendChild(style);
       var pending = null;
-      var observer = new MutationObserver(function () {
-        if (pending === null) {
+      var observer = new MutationObserver(function (mutations) {
+        // the explorer redraws its readouts at every step of a drag: nothing there to fill in
+        var elsewhere = mutations.some(function (m) {
+          var node = m.target.nodeType === 1 ? m.target : m.target.parentElement;
+          return !(node && node.closest(".tetherlib-explorer"));
+        });
+        if (elsewhere && pending === null) {
           pending = setTimeout(function () {
             pending = null;
             apply(app);
