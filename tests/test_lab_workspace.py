@@ -38,7 +38,7 @@ sys.path.pop(0)
 EXTENSION = ROOT / "tools" / "jupyterlab" / "labextensions" / "tetherlib-book" / "static" / "remoteEntry.js"
 SHOTS = ROOT / "test-artifacts" / "browser"
 PAIR = (2.0231589, 2.8700001)
-READ_BACK = ("import numpy as _np\n"
+READ_BACK = ("import numpy as _np\nimport tetherlib\n"
              f"view.set({PAIR[0]!r}, {PAIR[1]!r})\n"
              f"_expected = tetherlib.deployment_map({PAIR[0]!r}, {PAIR[1]!r}, view.step_deg)\n"
              "print('read back', (view.current_ad == _expected.average_deployment,\n"
@@ -354,7 +354,8 @@ def test_make_lab_works_on_a_copy_that_renders_as_the_book(lab):
                          " return r && r.tetherlibLastMap; }", 240)
         page.wait_for_function(ALL_RUN.replace("p.every", "p.slice(0, -1).every"), timeout=60000)
         explorer = saved(workspace / "05_explorer.ipynb",
-                         lambda d: any(lab_workspace.WIDGET_NOTE in json.dumps(c.get("outputs")) for c in d["cells"]))
+                         lambda d: any(lab_workspace.WIDGET_NOTE in json.dumps(c.get("outputs")) for c in d["cells"])
+                         and all(c.get("execution_count") for c in d["cells"] if c["cell_type"] == "code"))
         assert "widgets" not in explorer["metadata"]
         assert lab_workspace.WIDGET_VIEW not in json.dumps(explorer)
         check_rendered_as_the_book(page, explorer, "05_explorer")
@@ -388,16 +389,22 @@ def test_make_lab_works_on_a_copy_that_renders_as_the_book(lab):
 @pytest.mark.xfail(strict=False, reason="view.set and the kernel's read-back of a pair come with the explorer's "
                                         "change (issue 30, wt-explorer), not on this branch")
 def test_a_pair_set_from_python_reads_back_in_the_same_cell(lab):
-    """Run All ran the read-back cell (set, read, compare with ``==`` in one cell); so does running it again."""
+    """The read-back cell (set, read, compare with ``==`` in one cell) as the first Run All saved it, under a
+    second Run All after the kernel's restart, and run again on its own once the page has answered."""
     page = lab["page"]
     page.goto(f"{lab['url']}lab/tree/05_explorer.ipynb?token={lab['token']}")
     cell = page.locator(".jp-CodeCell", has=page.locator(".jp-InputArea-editor", has_text="import numpy as _np"))
     cell.wait_for(timeout=60000)
-    assert "read back (True, True, True, True)" in cell.locator(".jp-OutputArea").inner_text(), "under Run All"
+    shown = cell.locator(".jp-OutputArea").inner_text()
+    assert "read back (True, True, True, True)" in shown, f"under Run All: {shown[-1500:]}"
+    open_and_run_all(lab, "05_explorer.ipynb", ALL_RUN, 240)     # the kernel was restarted: run it again
+    shown = cell.locator(".jp-OutputArea").inner_text()
+    assert "read back (True, True, True, True)" in shown, f"under Run All again: {shown[-1500:]}"
     prompt = cell.locator(".jp-InputPrompt")
     before = prompt.text_content()
     cell.locator(".jp-InputArea-editor").click()
     page.keyboard.press("Shift+Enter")
     page.wait_for_function("([p, b]) => p.textContent !== b && !p.textContent.includes('*')",
                            arg=[prompt.element_handle(), before], timeout=60000)
-    assert cell.locator(".jp-OutputArea").inner_text().strip().endswith("read back (True, True, True, True)")
+    shown = cell.locator(".jp-OutputArea").inner_text()
+    assert shown.strip().endswith("read back (True, True, True, True)"), f"run again: {shown[-1500:]}"
