@@ -20,7 +20,7 @@ import tetherlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 UV = pathlib.Path(sys.executable).with_name("uv")
-EXTRAS = {"distributed", "cuda", "widgets", "book", "test"}
+EXTRAS = {"distributed", "cuda", "widgets", "book", "peers", "test"}
 
 
 def _run(command, **kwargs):
