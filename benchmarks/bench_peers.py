@@ -164,38 +164,43 @@ class _Lanes:
     """
 
     def __init__(self, states, width):
-        import numpy as np
-
-        self.states = states
+        self.states = states.tolist()
         self.next = 0
         self.task = [-1] * width
-        self.final = np.full(len(states), math.nan)
-        self.full = np.zeros(len(states), dtype=bool)
+        self.active = 0
+        self.final = [math.nan] * len(self.states)
+        self.full = [False] * len(self.states)
+        self.view = None
 
     def start(self, integrator):
+        self.view = integrator.state  # a view of the integrator's state, written in place
         for lane in range(len(self.task)):
-            self.assign(integrator, lane)
+            self.assign(lane)
         integrator.reset_cooldowns()
 
-    def assign(self, integrator, lane):
+    def assign(self, lane):
         if self.next < len(self.states):
-            integrator.state[:, lane] = self.states[self.next]
+            self.view[:, lane] = self.states[self.next]
             self.task[lane] = self.next
             self.next += 1
+            self.active += 1
         else:
-            integrator.state[:, lane] = PARKED
+            self.view[:, lane] = PARKED
             self.task[lane] = -1
 
-    def ended(self, integrator, lane, full):
+    def ended(self, lane, full):
         """A terminal event in ``lane`` (``full``: |r| = 1, else r·r′ = 0): record it, refill; False when all idle."""
         task = self.task[lane]
         if task >= 0:  # the state is the lane's at the event (heyoka propagates it there before the callback)
-            state = integrator.state
+            self.active -= 1
             self.full[task] = full
-            self.final[task] = 1.0 if full else math.sqrt(float(state[0, lane] ** 2 + state[1, lane] ** 2
-                                                                + state[2, lane] ** 2))
-        self.assign(integrator, lane)  # a parked lane that met an event is parked again
-        return any(task >= 0 for task in self.task)
+            if full:
+                self.final[task] = 1.0
+            else:
+                x, y, z = self.view[:3, lane].tolist()
+                self.final[task] = math.sqrt(x * x + y * y + z * z)
+        self.assign(lane)  # a parked lane that met an event is parked again
+        return self.active > 0
 
 
 class _Terminal:
@@ -206,7 +211,7 @@ class _Terminal:
         self.lanes = None
 
     def __call__(self, integrator, direction, lane):
-        return self.lanes.ended(integrator, lane, self.full)
+        return self.lanes.ended(lane, self.full)
 
 
 def _heyoka_integrator(tol, width):
@@ -247,7 +252,7 @@ def _heyoka_result(integrator):
 
     lanes = integrator.t_events[0].callback.lanes
     steps = sum(result[3] for result in integrator.propagate_res) / len(lanes.states)  # parked lanes' too
-    return lanes.final, lanes.full, np.full(len(lanes.states), steps)
+    return np.array(lanes.final), np.array(lanes.full), np.full(len(lanes.states), steps)
 
 
 def _heyoka_propagate(integrator, states):
