@@ -43,16 +43,23 @@ round (A B C … A B C …), so that the machine's other jobs weigh on all alike
   for every call (processes), which costs more than a batch of these short trajectories takes to
   integrate; both are shown as they are heyoka's documented way to run an ensemble;
 * ``scipy-rk45`` and ``scipy-dop853``: ``scipy.integrate.solve_ivp`` with the two terminal events, one
-  trajectory at a time, one process (one map per process: seconds).
+  trajectory at a time, one process (one map per process: seconds).  ``solve_ivp`` sees an event where
+  its function has changed sign between the two ends of a step only, so where one step takes L̃ past 1,
+  to its stop and back below 1, it reports the stop at L̃ > 1, not full deployment: DOP853's long steps
+  can, and the PFD and ΔL columns then show it (tetherlib looks for L̃ = 1 before every stop it finds,
+  heyoka for every root of an event on the step).
 
 Tolerances: rtol 1e-6 / atol 1e-9, then the library's defaults (1e-8 / 1e-10), for tetherlib and SciPy as
 given.  heyoka has one tolerance, relative and absolute at once (the error it aims at is tol ×
 max(1, |state|)); it gets ``tol = rtol`` (``--heyoka-tol atol``: the absolute tolerance).  The last
 column, each engine's AD error against a tight reference, shows what a tolerance buys.
 
-heyoka compiles its integrator (LLVM) when it is built: that is timed apart, as the set-up column, and
-not in the map time, as tetherlib's first map (its compiled kernels loaded from numba's cache, warmed
-before the first round) is not.  A fast engine computes one map untimed, then ``--blocks`` blocks of as
+heyoka compiles its integrator (LLVM) when it is built, and keeps the compiled code in caches (in memory
+and on disk, ``~/.cache/heyoka``), as numba keeps tetherlib's kernels: the set-up column gives the
+compilation (the integrator built with heyoka's caches off) and the construction a user sees once the
+disk cache holds it (the integrator the map is timed with; the largest of the workers'), apart from the
+map time, as tetherlib's first map (its kernels loaded from numba's cache, warmed before the first
+round; ``bench_cold_start.py`` times their compilation) is not in its map time.  A fast engine computes one map untimed, then ``--blocks`` blocks of as
 many maps as take about 0.3 s (at most ``--maps``), the best block kept; SciPy and the process ensemble
 time one map.  The table gives per engine and tolerance the wall time per map (median and range over
 the rounds) and the CPU time per map (all threads and worker processes), each with the median and range
@@ -234,6 +241,20 @@ def _heyoka_integrator(tol, width):
     return integrator, time.perf_counter() - start
 
 
+def _heyoka_compile_seconds(tol, width):
+    """The integrator's construction time with heyoka's caches of compiled code off: its LLVM compilation."""
+    import heyoka as hy
+
+    enabled = hy.llvm_state.get_diskcache_enabled()
+    hy.llvm_state.set_diskcache_enabled(False)
+    hy.llvm_state.clear_memcache()
+    try:
+        return _heyoka_integrator(tol, width)[1]
+    finally:
+        hy.llvm_state.set_diskcache_enabled(enabled)
+        hy.llvm_state.clear_memcache()
+
+
 def _heyoka_start(integrator, states):
     """Set ``integrator`` up to carry ``states`` through its lanes (t = 0, fresh :class:`_Lanes` for its callbacks)."""
     import numpy as np
@@ -288,7 +309,7 @@ def _heyoka(engine, tasks, rtol, atol, heyoka_tol):
     states = tasks["states"]
     workers = os.cpu_count() or 1
     extra_cpu = [0.0]
-    info = dict(simd_width=width, tol=tol, workers=workers)
+    info = dict(simd_width=width, tol=tol, workers=workers, compile=_heyoka_compile_seconds(tol, width))
     if engine == "heyoka-batch-procs":
         import multiprocessing
 
@@ -441,6 +462,16 @@ def child(engine, tasks_path, blocks, maps, heyoka_tol):
 # ---------------------------------------------------------------------------------------------- the parent
 
 
+def _record():
+    """``benchmarks/_record.py``, imported from beside this script (which a test may load by its path)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_record", pathlib.Path(__file__).with_name("_record.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def available(engine):
     """Whether the package ``engine`` needs can be imported here."""
     import importlib.util
@@ -509,7 +540,7 @@ def tabulate(engines, results, counts):
             error = abs(last["ad"] - reference["ad"])
             setup = "—"
             if engine.startswith("heyoka"):
-                setup = f"{last['setup']:.2f} s compile"
+                setup = f"{last['compile']:.2f} s compile, {last['setup']:.2f} s cached"
             elif engine.startswith("tetherlib"):
                 setup = f"{last['setup']:.2f} s first map"
             time_text = f"{milliseconds(statistics.median(wall))} ({span(wall)})"
@@ -556,7 +587,7 @@ def main(argv=None):
         if not available(name):
             print(f"{name}: skipped ({ENGINES[name][0]} is not installed: {INSTALL})")
             engines.remove(name)
-    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
+    print(f"{_record().machine()}, load average "
           f"{os.getloadavg()[0]:.1f}; Python {platform.python_version()}; (L'0, T0) = ({LP0}, {TENSION}); "
           f"{args.rounds} alternating rounds of {', '.join(engines)}", flush=True)
     with tempfile.TemporaryDirectory(prefix="tetherlib-peers-") as folder:
@@ -586,9 +617,7 @@ def main(argv=None):
         args.json.write_text(json.dumps({"counts": counts, "engines": engines, "settings": data, "note": note},
                                         indent=1))
     if not args.no_record:
-        from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
-
-        record("bench_peers", figures, f"one map, (L'0, T0) = ({LP0}, {TENSION}), {counts[0]} of {counts[1]} "
+        _record().record("bench_peers", figures, f"one map, (L'0, T0) = ({LP0}, {TENSION}), {counts[0]} of {counts[1]} "
                f"trajectories integrated by every engine; {args.rounds} alternating rounds; {note}")
     return 0
 
