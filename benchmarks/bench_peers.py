@@ -59,14 +59,16 @@ and on disk, ``~/.cache/heyoka``), as numba keeps tetherlib's kernels: the set-u
 compilation (the integrator built with heyoka's caches off) and the construction a user sees once the
 disk cache holds it (the integrator the map is timed with; the largest of the workers'), apart from the
 map time, as tetherlib's first map (its kernels loaded from numba's cache, warmed before the first
-round; ``bench_cold_start.py`` times their compilation) is not in its map time.  A fast engine computes one map untimed, then ``--blocks`` blocks of as
-many maps as take about 0.3 s (at most ``--maps``), the best block kept; SciPy and the process ensemble
-time one map.  The table gives per engine and tolerance the wall time per map (median and range over
-the rounds) and the CPU time per map (all threads and worker processes), each with the median and range
-of its per-round ratio to tetherlib's; AD and PFD; |ΔAD|, the difference of the PFD counts (in
-attitudes) and the largest difference of a final length against tetherlib; and the AD error against a
-reference map (tetherlib at rtol 1e-12 / atol 1e-14).  On a loaded machine the CPU times are the fairer
-comparison (a process that waits for a core adds wall time, not CPU time).  The figures are added to
+round; ``bench_cold_start.py`` times their compilation) is not in its map time.
+
+A fast engine computes one map untimed, then ``--blocks`` blocks of as many maps as take about 0.3 s
+(at most ``--maps``), the best block kept; SciPy and the process ensemble time one map.  The table
+gives per engine and tolerance the wall time per map (median and range over the rounds) and the CPU
+time per map (all threads and worker processes), each with the median and range of its per-round
+ratio to tetherlib's; AD and PFD; |ΔAD|, the difference of the PFD counts (in attitudes) and the
+largest difference of a final length against tetherlib; and the AD error against a reference map
+(tetherlib at rtol 1e-12 / atol 1e-14).  On a loaded machine the CPU times are the fairer comparison
+(a process that waits for a core adds wall time, not CPU time).  The figures are added to
 ``benchmarks/RESULTS.md`` (``--no-record``: not); ``--json PATH`` writes them as JSON too.
 """
 
@@ -196,7 +198,8 @@ class _Lanes:
             self.task[lane] = -1
 
     def ended(self, lane, full):
-        """A terminal event in ``lane`` (``full``: |r| = 1, else r·r′ = 0): record it, refill; False when all idle."""
+        """A terminal event in ``lane`` (``full``: |r| = 1, else r·r′ = 0): record it, refill the lane; whether
+        any lane still carries a trajectory (False stops the propagation)."""
         task = self.task[lane]
         if task >= 0:  # the state is the lane's at the event (heyoka propagates it there before the callback)
             self.active -= 1
@@ -299,6 +302,7 @@ def _heyoka_generator(integrator, i, batches):
 
 
 def _heyoka(engine, tasks, rtol, atol, heyoka_tol):
+    """(set-up seconds, map function, closer or None, the workers' CPU seconds so far, facts) of a heyoka engine."""
     import functools
 
     import heyoka as hy
@@ -357,6 +361,7 @@ def _heyoka(engine, tasks, rtol, atol, heyoka_tol):
 
 
 def _scipy(engine, tasks, rtol, atol):
+    """(0, map function) of a SciPy engine: ``solve_ivp`` on each trajectory, the model as in the docstring."""
     import numpy as np
     from scipy.integrate import solve_ivp
 
@@ -480,6 +485,7 @@ def available(engine):
 
 
 def run_engine(engine, tasks_path, args):
+    """Run ``engine`` in a fresh Python (this script with ``--engine``); its figures, from its last line of output."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
     env.pop("NUMBA_DISABLE_JIT", None)
     if engine == "tetherlib-1thread":
@@ -493,12 +499,14 @@ def run_engine(engine, tasks_path, args):
 
 
 def milliseconds(seconds):
+    """A time for the table: ``1.23 s`` from a second up, else ``4.56 ms`` (three digits)."""
     if seconds >= 1.0:
         return f"{seconds:.2f} s"
     return f"{1e3 * seconds:.3g} ms"
 
 
 def span(values):
+    """The range of ``values`` (seconds) as text, one time where both ends read the same."""
     low, high = milliseconds(min(values)), milliseconds(max(values))
     return low if low == high else f"{low}–{high}"
 
@@ -549,8 +557,9 @@ def tabulate(engines, results, counts):
                          f"{delta_ad:.1e} | {delta_full:+d} | {delta_length:.1e} | {error:.1e} |")
             figures[f"{engine}, {label}"] = (
                 f"wall {time_text}, {wall_ratio}× tetherlib; CPU {milliseconds(statistics.median(cpu))}, "
-                f"{cpu_ratio}×; set-up {setup}; AD {last['ad']:.6f} %, PFD {last['pfd']:.4f} %, |ΔAD| {delta_ad:.1e} pp, "
-                f"ΔPFD {delta_full:+d} attitudes, max |ΔL| {delta_length:.1e}, AD error {error:.1e} pp")
+                f"{cpu_ratio}×; set-up {setup}; AD {last['ad']:.6f} %, PFD {last['pfd']:.4f} %, "
+                f"|ΔAD| {delta_ad:.1e} pp, ΔPFD {delta_full:+d} attitudes, max |ΔL| {delta_length:.1e}, "
+                f"AD error {error:.1e} pp")
             data[label][engine] = dict(wall=wall, cpu=cpu, setup=last["setup"], ad=last["ad"], pfd=last["pfd"],
                                        full_count=last["full_count"], failed=last["failed"], delta_ad=delta_ad,
                                        delta_full_count=delta_full, max_delta_length=delta_length,
@@ -561,6 +570,7 @@ def tabulate(engines, results, counts):
 
 
 def main(argv=None):
+    """The benchmark (``argv``: its command line); with ``--engine``, one engine's process. The exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--engines", default=",".join(ENGINES),
                         help=f"comma-separated, from {', '.join(ENGINES)} (default: all; tetherlib always runs)")
