@@ -290,8 +290,8 @@ def kernel_limits(atol):
        component is at most M = 2 L̃′₀ + 64 L₀ + T̃₀ + k̃ L̃′₀².
     3. Hairer's starting step: d₁ = rms(f_i / (atol + rtol |y_i|)) ≤ M/atol is a root mean
        square of six squares, finite iff each square is, which M/atol ≤ √(F/6) guarantees.  If
-       d₁ overflows, h₀ = 0.01 d₀/d₁ = 0 and d₂ = … / h₀ raises ``ZeroDivisionError`` (the
-       traceback of issue 18; d₀ ≤ 1/rtol never overflows).  With d₁ finite h₀ > 0, and an
+       d₁ overflows, h₀ = 0.01 d₀/d₁ = 0 and d₂ = … / h₀ raises ``ZeroDivisionError`` (an
+       exception, not a failed run; d₀ ≤ 1/rtol never overflows).  With d₁ finite h₀ > 0, and an
        overflow of d₂ only gives h = 0: a run reported as failed, not an exception.
     4. every later step: an overflow anywhere makes the error norm non-finite, the step is
        rejected and shrunk, and a step that underflows ends the run as failed (NaN length).

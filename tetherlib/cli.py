@@ -438,7 +438,7 @@ OPTION_NAMES = {
     "solver": {"step_deg": "--step-deg", "rtol": "--rtol", "atol": "--atol", "initial_length": "--initial-length",
                "formulation": "--formulation", "engine": "--engine"},
 }
-"""Library parameter names → the CLI options they come from, per command (issue 18: messages name options)."""
+"""Library parameter names → the CLI options they come from, per command (so that error messages name the option the user typed)."""
 
 
 def option_names(command, message, names=None):

@@ -7,7 +7,7 @@
   ``NUMBA_NUM_THREADS // N`` threads), started for the call and closed after it;
 * an address ``"scheme://host:port"`` such as ``"tcp://host:8786"`` — a running
   scheduler: ``dask scheduler`` plus ``dask worker`` processes, or a cluster from
-  dask-jobqueue (SLURM, PBS, ...); see the README.  Schemes: tcp, tls (with Dask's
+  dask-jobqueue (SLURM, PBS, ...); see docs/distributed.md.  Schemes: tcp, tls (with Dask's
   TLS settings), ws, wss, and ucx with the package distributed-ucxx; checked whole
   before any work (:func:`parse_address`), even when every chunk is in the cache;
 * a ``distributed.Client`` — used as it is and left open.

@@ -40,7 +40,8 @@ from .integration import integrate_reduced
 from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
 
 TRAJECTORIES_PER_CHUNK = 60_000
-"""Default chunk size: this many distinct trajectories per task (about 0.1–1 s of work)."""
+"""Default chunk size: this many distinct trajectories per task (enough work that a task's overhead is small, little
+enough that an interrupted sweep loses little)."""
 CUDA_TRAJECTORIES_PER_CHUNK = 4_000_000
 """Trajectories per kernel launch with ``engine="cuda"`` (a GPU needs ~10⁶ threads in flight)."""
 CHUNK_ARRAYS = ("average_deployment", "full_deployment", "failed_count", "mean_steps")
@@ -300,7 +301,7 @@ def compute_chunk(lp0, tension, options, keep_maps=False):
 
 CHUNK_DTYPES = {"average_deployment": np.float64, "full_deployment": np.float64,
                 "failed_count": np.int64, "mean_steps": np.float64}
-"""The dtype of every array of a chunk (a cached file with another is discarded: issue 18)."""
+"""The dtype of every array of a chunk (a cached file with another is discarded and recomputed)."""
 
 
 def _load_chunk(key, count, keep_maps, map_shape):
@@ -341,7 +342,7 @@ def _run_chunks(chunks, options, keep_maps, map_shape, cache, scheduler, progres
     results = [_load_chunk(key, lp0.size, keep_maps, map_shape) if cache else None
                for key, (lp0, _) in zip(keys, chunks)]
     todo = [i for i, stored in enumerate(results) if stored is None]
-    from tqdm.auto import tqdm  # here, not at the top: its import (asyncio's with it) is 7 % of `import tetherlib`
+    from tqdm.auto import tqdm  # here, not at the top: its import brings asyncio's, for a bar only a sweep draws
 
     with contextlib.ExitStack() as stack:
         if scheduler is not None and todo:  # connect (or fail, in scheduler_timeout) before the bar starts
