@@ -38,11 +38,18 @@ parse:
 sphinx:
   local_extensions:
     dedup_js: _ext          # Sphinx 7.4 lists inline scripts twice (see _ext/dedup_js.py)
+    numbering: _ext         # appendix and front-page numbers (see _ext/numbering.py and below)
   config:
     # Figures and tables numbered per chapter (Fig. 3.2) and referred to with {numref}.
     numfig: true
     numfig_secnum_depth: 1
     numfig_format: {figure: "Fig. %s", table: "Table %s", code-block: "Listing %s", section: "Section %s"}
+    # The pages outside the numbered chapters (_ext/numbering.py), never in one bare sequence that would
+    # collide with the paper's Figs. 2-11 and Table 1: an appendix numbers its items after the letter of
+    # its title (Fig. B.1, Table B.2); the front page after "0" (Fig. 0.1); the reference pages (lists,
+    # not exhibits) not at all.
+    tetherlib_number_prefixes: {book/intro: "0"}
+    tetherlib_unnumbered: [book/notation, book/figure_index, book/references]
     bibtex_default_style: plain
     # Filled by tools/build_book.py from node_modules; lands in _build/html/_static/.
     # Not a root-level _static/: jupyter-book would inject every .js in it on every page.
@@ -72,6 +79,9 @@ sphinx:
         colab_url: ""
     nb_render_markdown_format: myst   # Markdown outputs (computed tables, math) rendered like the text
     mathjax_path: "offline/mathjax/tex-mml-chtml.js"
+    # Equation numbers 0.4em from the column's right edge, not MathJax's 0.8em: MathJax keeps that
+    # indent on both sides of a numbered equation, so it decides whether Eqs. (1)-(7) fit a phone.
+    mathjax3_config: {tex: {tagIndent: "0.4em"}}
     nb_ipywidgets_js:
       "offline/require.js": {}
       "offline/require-config.js": {}

@@ -9,6 +9,8 @@ downloads a browser. Screenshots go to ``test-artifacts/browser/``. The ``site``
 fixtures live in ``tests/conftest.py`` (shared with ``tests/test_explorer_browser.py``).
 """
 
+import json
+import re
 from pathlib import Path
 from urllib.parse import urlparse
 
@@ -119,7 +121,8 @@ PAGE_CHECKS_JS = r"""
   const short = (e) => (e.textContent || '').replace(/\s+/g, ' ').trim().slice(0, 70);
   const problems = {stderr: [], machine_path: [], progress_bar: [], clipped: [], unresolved_reference: [],
                     raw_value: [], open_code: [], search_boxes: [], uncaptioned_image: [], table_cut: [],
-                    rerun_machinery: [], unresolved_citation: [], too_many_words: []};
+                    rerun_machinery: [], unresolved_citation: [], too_many_words: [], unnumbered_table: [],
+                    number_scheme: [], wrong_number: [], doubled_number: [], doubled_label: []};
   const shown = (e) => e.getClientRects().length > 0 && e.checkVisibility({checkVisibilityCSS: true});
   for (const e of column.querySelectorAll('.output.stderr, .output.traceback, .stderr')) {
     problems.stderr.push(short(e));
@@ -207,6 +210,53 @@ PAGE_CHECKS_JS = r"""
   for (const e of column.querySelectorAll('span.bibtex-citation')) {
     if (!e.querySelector('a[href]')) problems.unresolved_citation.push('no entry for a citation: ' + (e.textContent || '').trim());
   }
+  // numbering (options.numberPrefix: what this page's figure and table numbers start with, "5" or "B";
+  // "" on a page that numbers nothing; null: not checked). Every table of the document is numbered,
+  // collapsed or not (a widget's own tables are its interface, not the document's)...
+  const prefix = options && typeof options.numberPrefix === 'string' ? options.numberPrefix : undefined;
+  if (prefix) {
+    for (const table of column.querySelectorAll('table')) {
+      if (table.closest('.jupyter-widgets, .widget-subarea, .cell_output [class*="widget"]')) continue;
+      if (!table.querySelector(':scope > caption .caption-number')) {
+        problems.unnumbered_table.push((table.closest('details') ? '(collapsed) ' : '') + short(table));
+      }
+    }
+  }
+  // ... in one scheme: a chapter's Fig. 5.2 and Table 5.1, an appendix's Fig. B.1, never a bare "Fig. 3"
+  // that reads as the paper's Fig. 3
+  if (typeof prefix === 'string') {
+    const scheme = new RegExp('^' + prefix.replace(/[.*+?^${}()|[\]\\]/g, '\\$&') + '\\.\\d+$');
+    for (const n of column.querySelectorAll('.caption-number')) {
+      const label = (n.textContent || '').trim();
+      const number = label.replace(/^(Fig\.|Table|Listing)\s+/, '');
+      if (!prefix) problems.number_scheme.push(label + ' (this page numbers nothing)');
+      else if (!scheme.test(number)) problems.number_scheme.push(label + ' (expected ' + prefix + '.n)');
+    }
+  }
+  // a reference on the page ("Fig. 5.2") that names another number than its target's caption
+  for (const a of column.querySelectorAll('a[href^="#"]')) {
+    const text = (a.textContent || '').trim();
+    if (!/^(Fig\.|Table|Listing) \S+$/.test(text)) continue;
+    const target = document.getElementById(decodeURIComponent(a.getAttribute('href').slice(1)));
+    const number = target && target.querySelector('.caption-number');
+    if (number && number.textContent.trim() !== text) problems.wrong_number.push(text + ' links to ' + number.textContent.trim());
+  }
+  // a chapter number typed into a title that Sphinx numbers as well ("5. 5. Explorer") in the tab's
+  // title, the page's heading, the navigation and the previous/next links
+  const doubled = /(^|\s)(\d+(\.\d+)*\.)\s+\2(\s|$)/;
+  const titles = [document.title, ...[...document.querySelectorAll(
+    'article h1, nav a, .bd-sidebar-primary a, .prev-next-area a, .prev-next-title, .bd-breadcrumbs li')]
+    .map(e => e.textContent || '')];
+  for (const t of titles) {
+    const line = t.replace(/\s+/g, ' ').trim();
+    if (doubled.test(line)) problems.doubled_number.push(line.slice(0, 70));
+  }
+  // a label repeated next to itself ("(Section IV) (Section IV)": a link whose title carries it, and
+  // the same label typed after the link)
+  for (const e of column.querySelectorAll('p, li, h1, h2, h3, h4, figcaption, caption, summary')) {
+    const m = (e.textContent || '').replace(/\s+/g, ' ').match(/(\([^()]{2,40}\))\s*\1/);
+    if (m) problems.doubled_label.push(m[0]);
+  }
   // words a reader sees at load: text, tables, captions; not code, math or collapsed blocks
   if (maxWords) {
     const skip = 'pre, code, script, style, mjx-container, .math, .headerlink, .prev-next-area, nav, summary, .toggle-details__summary, button';
@@ -225,42 +275,112 @@ PAGE_CHECKS_JS = r"""
 }
 """
 
-# At 390 px: a display equation whose start lies left of the column (a phone cannot scroll to it).
-NARROW_CHECKS_JS = r"""
+# The page's geometry, at any width (the test runs it at 1280 and at 390 px). Returns, each a list of
+# short descriptions: squashed_image (an image drawn at another aspect ratio than its own, beyond 2 %),
+# equation_cut (a display equation cut on either side where no scrolling reaches the rest),
+# equation_no_cue (one in a scroll box that does not show, on both of its edges, that it scrolls: a
+# shadow fixed to the box, the book's tetherlib.css), and equation_scrolls (every equation that does
+# not fit, cue or not: not a fault in itself; the test asks chapter 1's to fit).
+LAYOUT_CHECKS_JS = r"""
 () => {
   const column = document.querySelector('article.bd-article') || document.querySelector('main') || document.body;
-  const left = column.getBoundingClientRect().left;
-  const found = [];
+  const columnBox = column.getBoundingClientRect();
+  const found = {squashed_image: [], equation_cut: [], equation_no_cue: [], equation_scrolls: []};
+  const short = (e) => (e.textContent || e.getAttribute('alt') || '').replace(/\s+/g, ' ').trim().slice(0, 50);
+  for (const img of column.querySelectorAll('img')) {
+    if (!img.getClientRects().length || !img.naturalWidth || !img.naturalHeight) continue;
+    const s = getComputedStyle(img);
+    const w = img.clientWidth - parseFloat(s.paddingLeft) - parseFloat(s.paddingRight);
+    const h = img.clientHeight - parseFloat(s.paddingTop) - parseFloat(s.paddingBottom);
+    if (w <= 0 || h <= 0) continue;
+    const off = (w / h) / (img.naturalWidth / img.naturalHeight) - 1;
+    if (Math.abs(off) > 0.02) found.squashed_image.push(Math.round(w) + ' × ' + Math.round(h) + ' px for a ' +
+      img.naturalWidth + ' × ' + img.naturalHeight + ' image (' + (100 * off).toFixed(0) + ' %): ' + short(img));
+  }
+  // the background layers of a scroll box, split at the commas between them
+  const layers = (value) => {
+    const out = []; let depth = 0, start = 0;
+    for (let i = 0; i < value.length; i++) {
+      if (value[i] === '(') depth++; else if (value[i] === ')') depth--;
+      else if (value[i] === ',' && depth === 0) { out.push(value.slice(start, i).trim()); start = i + 1; }
+    }
+    out.push(value.slice(start).trim());
+    return out;
+  };
+  // a cue on the left and on the right edge: a gradient fixed to the box (background-attachment: scroll)
+  // at that edge, which the content scrolls over
+  const cues = (box) => {
+    const s = getComputedStyle(box);
+    const images = layers(s.backgroundImage), attachments = layers(s.backgroundAttachment), xs = layers(s.backgroundPositionX);
+    const has = {left: false, right: false};
+    images.forEach((image, i) => {
+      if (!/gradient\(/.test(image) || attachments[i % attachments.length] !== 'scroll') return;
+      const x = xs[i % xs.length];
+      if (x === '0%' || x === 'left' || x === '0px') has.left = true;
+      if (x === '100%' || x === 'right') has.right = true;
+    });
+    return has;
+  };
   for (const e of column.querySelectorAll('mjx-container[display="true"]')) {
-    if (!e.getClientRects().length) continue;
-    const math = e.querySelector('mjx-math') || e;
-    const start = math.getBoundingClientRect().left;
-    if (start < left - 1) found.push('starts ' + Math.round(left - start) + ' px left of the column: ' +
-                                     (e.textContent || '').replace(/\s+/g, ' ').trim().slice(0, 50));
+    if (!e.getClientRects().length) continue;                  // not displayed (a collapsed block)
+    const name = short(e);
+    let box = null;                                            // the nearest box that clips it sideways
+    for (let a = e; a && a !== document.documentElement; a = a.parentElement) {
+      if (getComputedStyle(a).overflowX !== 'visible') { box = a; break; }
+    }
+    const edge = box ? box.getBoundingClientRect() : columnBox;
+    const extent = [e, ...e.querySelectorAll(':scope > mjx-math, mjx-labels')].map(x => x.getBoundingClientRect());
+    const left = Math.min(...extent.map(r => r.left)), right = Math.max(...extent.map(r => r.right));
+    const hidden = box && box.scrollWidth > box.clientWidth + 1;
+    if (!(hidden || left < edge.left - 1 || right > edge.right + 1)) continue;   // it fits
+    found.equation_scrolls.push(name);
+    const scrolls = box && ['auto', 'scroll'].includes(getComputedStyle(box).overflowX);
+    if (!scrolls) { found.equation_cut.push('cut, no scroll box: ' + name); continue; }
+    if (left < edge.left - 1 && box.scrollLeft <= 0) {        // left of a scroll box's start: out of reach
+      found.equation_cut.push('starts ' + Math.round(edge.left - left) + ' px left of its scroll box: ' + name);
+      continue;
+    }
+    if (box.getBoundingClientRect().right > columnBox.right + 1) { found.equation_cut.push('its scroll box overflows the column: ' + name); continue; }
+    const cue = cues(box);
+    if (!cue.left || !cue.right) found.equation_no_cue.push('no scroll cue on the ' +
+      (!cue.left && !cue.right ? 'left or the right' : !cue.left ? 'left' : 'right') + ': ' + name);
   }
   return found;
 }
 """
 
+# Links to other pages of the book: each a page and an anchor that exist, and a numbered reference
+# ("Fig. B.2", as {numref} writes it) names the number its target's caption carries.
 INTERNAL_LINKS_JS = r"""
 async () => {
   const here = location.href.split('#')[0];
-  const targets = new Set();
+  const targets = new Map();                      // URL -> the texts of the numbered links to it
   for (const a of document.querySelectorAll('article a[href], nav a[href]')) {
     const url = new URL(a.getAttribute('href'), location.href);
-    if (url.origin === location.origin && url.href.split('#')[0] !== here) targets.add(url.href);
+    if (url.origin !== location.origin || url.href.split('#')[0] === here) continue;
+    if (!targets.has(url.href)) targets.set(url.href, new Set());
+    const text = (a.textContent || '').trim();
+    if (/^(Fig\.|Table|Listing) \S+$/.test(text)) targets.get(url.href).add(text);
   }
   const pages = new Map();
   const missing = [];
-  for (const target of targets) {
+  for (const [target, texts] of targets) {
     const [url, hash] = [target.split('#')[0], target.split('#')[1] || ''];
     if (!pages.has(url)) {
       const response = await fetch(url);
       pages.set(url, response.ok ? await response.text() : response.status);
     }
     const page = pages.get(url);
+    const id = decodeURIComponent(hash);
     if (typeof page === 'number') missing.push(url + ' (' + page + ')');
-    else if (hash && url.endsWith('.html') && !page.includes('id="' + decodeURIComponent(hash) + '"')) missing.push(target);
+    else if (hash && url.endsWith('.html') && !page.includes('id="' + id + '"')) missing.push(target);
+    else if (hash && texts.size) {
+      const element = new DOMParser().parseFromString(page, 'text/html').getElementById(id);
+      const number = element && element.querySelector('.caption-number');
+      for (const text of texts) {
+        if (number && number.textContent.trim() !== text) missing.push(target + ' (the link says ' + text + ', the target is ' + number.textContent.trim() + ')');
+      }
+    }
   }
   return [...new Set(missing)];
 }
@@ -269,11 +389,48 @@ async () => {
 NARROW = {"width": 390, "height": 844}
 
 
-def page_problems(page, max_words=0, words=None):
+def page_title(name):
+    """The first line of a page's source (``book/a2_convergence_details``): its title, "# ..."."""
+    notebook = ROOT / f"{name}.ipynb"
+    if notebook.exists():
+        first = json.loads(notebook.read_text())["cells"][0]["source"]
+        text = "".join(first) if isinstance(first, list) else first
+    else:
+        text = (ROOT / f"{name}.md").read_text()
+    return text.lstrip().splitlines()[0]
+
+
+def number_prefixes():
+    """What each page's figure and table numbers start with, by the path of its HTML: a chapter's number
+    in the numbered parts ("5"), an appendix's letter (its title, "Appendix B: ..."), the prefix
+    _config.yml gives a page (``tetherlib_number_prefixes``: the front page's "0"), or "" for a page that
+    numbers nothing (``tetherlib_unnumbered``: the reference pages). The scheme of _ext/numbering.py,
+    read from the sources it reads, so that the built book is checked against them."""
+    import yaml
+
+    config = yaml.safe_load((ROOT / "_config.yml").read_text())["sphinx"]["config"]
+    prefixes = {f"{name}.html": str(value) for name, value in config.get("tetherlib_number_prefixes", {}).items()}
+    prefixes.update({f"{name}.html": "" for name in config.get("tetherlib_unnumbered", [])})
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
+    chapter = 0
+    for part in toc.get("parts", []):
+        for entry in part["chapters"]:
+            path = f"{entry['file']}.html"
+            if part.get("numbered"):
+                chapter += 1
+                prefixes[path] = str(chapter)
+            elif path not in prefixes:
+                letter = re.match(r"# Appendix ([A-Z])\b", page_title(entry["file"]))
+                prefixes[path] = letter.group(1) if letter else None
+    return prefixes
+
+
+def page_problems(page, max_words=0, words=None, number_prefix=None):
     """What the reader must not see on this page, by check (empty lists when clean); ``max_words``
     (0: none) limits the words visible at load, and ``words[page.url]`` (a dict, if given) is set to
-    their count."""
-    found = page.evaluate(PAGE_CHECKS_JS, {"maxWords": max_words})
+    their count; ``number_prefix`` (see :func:`number_prefixes`; None: not checked) is what the page's
+    figure and table numbers must start with."""
+    found = page.evaluate(PAGE_CHECKS_JS, {"maxWords": max_words, "numberPrefix": number_prefix})
     count = found.pop("words", None)
     if words is not None and count is not None:
         words[page.url] = count
@@ -285,10 +442,14 @@ def visible_words(page):
     return page.evaluate(PAGE_CHECKS_JS, {"maxWords": 10**9})["words"]
 
 
-def narrow_problems(page):
-    """Checks at a phone's width (call after :func:`narrow_overflow` has narrowed the viewport)."""
-    found = page.evaluate(NARROW_CHECKS_JS)
-    return {"equation_offscreen": found} if found else {}
+def layout_problems(page, fit_equations=False):
+    """The page's geometry at the viewport's present width (LAYOUT_CHECKS_JS), by check, only those that
+    found something; ``fit_equations``: every display equation must fit, without scrolling."""
+    found = page.evaluate(LAYOUT_CHECKS_JS)
+    scrolls = found.pop("equation_scrolls")
+    if fit_equations:
+        found["equation_does_not_fit"] = scrolls
+    return {name: items for name, items in found.items() if items}
 
 
 def narrow_overflow(page):
@@ -307,23 +468,33 @@ def shot_name(path, width):
     return path.replace("/", "_").replace(".html", f"_{width}.png")
 
 
+#: Pages whose display equations all fit a 390 px phone, broken with ``aligned`` rather than scrolled
+#: (chapter 1's equations of motion; elsewhere a long equation may scroll, with its cue).
+FIT_AT_390 = {"book/01_model.html"}
+
+
 @pytest.mark.parametrize("path", ["index.html"] + chapter_pages())
 def test_chapter_renders_offline(browser, site, path):
-    """Every page, at 1280 and 390 px: nothing a reader must not see (PAGE_CHECKS_JS, NARROW_CHECKS_JS)."""
+    """Every page, at 1280 and 390 px: nothing a reader must not see (PAGE_CHECKS_JS, LAYOUT_CHECKS_JS),
+    its figures and tables numbered in the book's one scheme (:func:`number_prefixes`)."""
     context, page, recorder = open_page(browser, site + path)
     try:
         assert_rendered(page)
         page.wait_for_timeout(300)
+        shown = urlparse(page.url).path[len(urlparse(site).path):]    # index.html redirects to the root page
         SHOTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(SHOTS / shot_name(path, 1280)), full_page=True)
-        problems = page_problems(page, MAX_PAGE_WORDS if word_limited(path) else 0, words=VISIBLE_WORDS)
+        problems = page_problems(page, MAX_PAGE_WORDS if word_limited(path) else 0, words=VISIBLE_WORDS,
+                                 number_prefix=number_prefixes().get(shown))
+        problems.update(layout_problems(page))
         missing = page.evaluate(INTERNAL_LINKS_JS)
         overflow = narrow_overflow(page)
-        problems.update(narrow_problems(page))
+        narrow = layout_problems(page, fit_equations=shown in FIT_AT_390)
         page.screenshot(path=str(SHOTS / shot_name(path, 390)), full_page=True)
         recorder.assert_clean()
         assert problems == {}, f"{path} at 1280 px: {problems}"
-        assert missing == [], f"{path}: links to pages or anchors that do not exist: {missing}"
+        assert narrow == {}, f"{path} at {NARROW['width']} px: {narrow}"
+        assert missing == [], f"{path}: links to pages or anchors that do not exist, or numbered wrongly: {missing}"
         assert overflow <= 0, f"{path} is {overflow} px wider than a {NARROW['width']} px viewport"
     finally:
         context.close()
@@ -391,6 +562,95 @@ WORDS_PAGE = f"""<!doctype html><html><body><main><article class="bd-article">
 </article></main></body></html>"""
 
 
+# Numbering, checked as chapter 5 ("5"): two unnumbered tables (one collapsed; a widget's own table does
+# not count), a bare "Fig. 3", a reference that names another number than its target, the chapter
+# number twice in the tab's title and in the navigation, a label twice.
+NUMBERING_PAGE = f"""<!doctype html><html><head><title>5. 5. Explorer — a book</title></head><body>
+<nav class="bd-sidebar-primary"><a href="#">5. 5. Explorer</a> <a href="#">6. Where full deployment begins</a></nav>
+<main><article class="bd-article"><section><h1>Explorer</h1>
+<p>As in The dimensional study (Section IV) (Section IV): <a href="#tab-ok"><span>Table 5.1</span></a> and
+<a href="#fig-ok"><span>Fig. 5.2</span></a>.</p>
+<table id="tab-ok"><caption><span class="caption-number">Table 5.1 </span>Numbered.</caption><tr><td>a</td></tr></table>
+<details><summary>more</summary><table><tr><td>an unnumbered table in a collapsed block</td></tr></table></details>
+<table><caption>A caption without a number</caption><tr><td>b</td></tr></table>
+<figure id="fig-ok"><img src="{PIXEL}" alt="one"><figcaption><p><span class="caption-number">Fig. 5.1 </span>Fine.</p></figcaption></figure>
+<figure><img src="{PIXEL}" alt="two"><figcaption><p><span class="caption-number">Fig. 3 </span>A bare number.</p></figcaption></figure>
+<div class="jupyter-widgets"><table><tr><td>a widget's own table</td></tr></table></div>
+</section></article></main></body></html>"""
+
+# At 390 px: a squashed image, equations in scroll boxes without a cue on both edges (none, the right
+# one only), cut ones (a box that hides the rest, no box at all, a centred flex row and a reversed one
+# that push its start out of reach), one that scrolls with both cues, and one that fits.
+LAYOUT_PAGE = f"""<!doctype html><html><head><meta name="viewport" content="width=device-width"><style>
+body {{ margin: 0; }} article {{ padding: 0 16px; }} .box {{ overflow-x: auto; }}
+mjx-container {{ display: block; }} mjx-math {{ display: inline-block; }} .w {{ width: 800px; }} .n {{ width: 100px; }}
+.right {{ background: radial-gradient(farthest-side at 100% 50%, rgba(0,0,0,.3), transparent) right center / 12px 100% no-repeat scroll; }}
+.cue {{ background: radial-gradient(farthest-side at 0 50%, rgba(0,0,0,.3), transparent) left center / 12px 100% no-repeat scroll,
+                   radial-gradient(farthest-side at 100% 50%, rgba(0,0,0,.3), transparent) right center / 12px 100% no-repeat scroll; }}
+</style></head><body><main><article class="bd-article">
+<figure><img src="{PIXEL}" alt="squashed" style="width: 300px; height: 100px"><figcaption>3:1 for a 1:1 image</figcaption></figure>
+<img src="{PIXEL}" alt="square" style="width: 100px; height: 100px">
+<div class="box"><mjx-container display="true"><mjx-math class="w">no cue</mjx-math></mjx-container></div>
+<div class="box right"><mjx-container display="true"><mjx-math class="w">a cue on the right only</mjx-math></mjx-container></div>
+<div class="box cue"><mjx-container display="true"><mjx-math class="w">both cues: fine</mjx-math></mjx-container></div>
+<div style="overflow: hidden"><mjx-container display="true"><mjx-math class="w">hidden</mjx-math></mjx-container></div>
+<mjx-container display="true"><mjx-math class="w">no box at all</mjx-math></mjx-container>
+<div style="display: flex; justify-content: center; width: 300px"><mjx-container display="true" style="flex-shrink: 0">
+<mjx-math class="w">centred, its start off-screen</mjx-math></mjx-container></div>
+<div class="box cue" style="display: flex; flex-direction: row-reverse"><mjx-container display="true" style="flex-shrink: 0">
+<mjx-math class="w">reversed, its start out of reach</mjx-math></mjx-container></div>
+<mjx-container display="true"><mjx-math class="n">fits</mjx-math></mjx-container>
+</article></main></body></html>"""
+
+
+def test_numbering_checks_catch_a_bad_page(browser):
+    """The numbering checks of PAGE_CHECKS_JS fail on every kind of defect they look for, and pass the
+    page once it is numbered in one scheme."""
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = context.new_page()
+    try:
+        page.set_content(NUMBERING_PAGE)
+        problems = page_problems(page, number_prefix="5")
+        assert set(problems) == {"unnumbered_table", "number_scheme", "wrong_number", "doubled_number",
+                                 "doubled_label"}, problems
+        assert len(problems["unnumbered_table"]) == 2, problems["unnumbered_table"]
+        assert problems["number_scheme"] == ["Fig. 3 (expected 5.n)"]
+        assert problems["wrong_number"] == ["Fig. 5.2 links to Fig. 5.1"]
+        assert len(problems["doubled_number"]) == 2, problems["doubled_number"]   # the tab's title, the sidebar
+        assert problems["doubled_label"] == ["(Section IV) (Section IV)"]
+        assert len(page_problems(page, number_prefix="")["number_scheme"]) == 3     # a page that numbers nothing
+        assert "unnumbered_table" not in page_problems(page, number_prefix=None)     # not checked
+        fixed = (NUMBERING_PAGE.replace("5. 5. ", "5. ").replace(" (Section IV) (Section IV)", " (Section IV)")
+                 .replace("Fig. 5.2</span>", "Fig. 5.1</span>").replace('"caption-number">Fig. 3 ', '"caption-number">Fig. 5.2 ')
+                 .replace("<details><summary>more</summary><table>", '<details><summary>more</summary><table><caption>'
+                          '<span class="caption-number">Table 5.2 </span>Collapsed.</caption>')
+                 .replace("<caption>A caption", '<caption><span class="caption-number">Table 5.3 </span>A caption'))
+        page.set_content(fixed)
+        assert page_problems(page, number_prefix="5") == {}
+    finally:
+        context.close()
+
+
+def test_layout_checks_catch_a_bad_page(browser):
+    """LAYOUT_CHECKS_JS at 390 px: a squashed image, an equation cut on either side, an equation that
+    scrolls without a cue on both edges; a scrolling equation with both cues passes, as does one that fits,
+    unless every equation must fit."""
+    context = browser.new_context(viewport=NARROW)
+    page = context.new_page()
+    try:
+        page.set_content(LAYOUT_PAGE)
+        problems = layout_problems(page)
+        assert set(problems) == {"squashed_image", "equation_cut", "equation_no_cue"}, problems
+        assert len(problems["squashed_image"]) == 1 and "300 × 100 px" in problems["squashed_image"][0]
+        assert [p.split(":")[0] for p in problems["equation_no_cue"]] == [
+            "no scroll cue on the left or the right", "no scroll cue on the left"], problems["equation_no_cue"]
+        assert len(problems["equation_cut"]) == 4, problems["equation_cut"]
+        assert any("left of its scroll box" in p for p in problems["equation_cut"]), problems["equation_cut"]
+        assert len(layout_problems(page, fit_equations=True)["equation_does_not_fit"]) == 7
+    finally:
+        context.close()
+
+
 def test_checks_catch_a_bad_page(browser, tmp_path):
     """Every check above fails on a page that has the defect (a check that cannot fail proves nothing)."""
     context = browser.new_context(viewport={"width": 1280, "height": 900})
@@ -408,8 +668,8 @@ def test_checks_catch_a_bad_page(browser, tmp_path):
         assert len(problems["rerun_machinery"]) == 2, problems["rerun_machinery"]  # open cell and command
         assert len(problems["unresolved_citation"]) == 2, problems["unresolved_citation"]  # raw role, no key
         assert narrow_overflow(page) > 0                             # 600 px article in a 390 px viewport
-        narrow = narrow_problems(page)
-        assert list(narrow) == ["equation_offscreen"] and len(narrow["equation_offscreen"]) == 1, narrow
+        narrow = layout_problems(page)
+        assert list(narrow) == ["equation_cut"] and len(narrow["equation_cut"]) == 2, narrow  # hidden; off-screen
         page.set_viewport_size({"width": 1280, "height": 900})
         page.set_content(WORDS_PAGE)
         assert visible_words(page) == 9
@@ -423,6 +683,6 @@ def test_checks_catch_a_bad_page(browser, tmp_path):
             assert sorted(missing) == [url + "missing.html (404)", url + "ok.html#gone"], missing
             page.goto(url + "ok.html")
             clean = page_problems(page, max_words=10)
-            assert clean == {} and narrow_problems(page) == {}, clean
+            assert clean == {} and layout_problems(page) == {}, clean
     finally:
         context.close()

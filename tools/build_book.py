@@ -21,7 +21,8 @@ Steps (each fails loudly):
    staged notebooks; the sources stay without outputs), with progress bars off
    (``TQDM_DISABLE=1``, ``TETHERLIB_PROGRESS=0`` in the kernel's environment) and the chapters' ``studies``
    package imported from ``book/studies`` itself (``PYTHONPATH``, not staged); in the staged copies every code cell
-   but the ``parameters`` cells is tagged ``hide-input`` (Jupyter Book's toggle), and a
+   but the ``parameters`` cells is tagged ``hide-input`` (Jupyter Book's toggle), the images' heights
+   are left to their aspect ratio (:func:`unpin_image_heights`), and a
    chapter whose outputs hold a stderr stream is reported;
 3. ``jupyter-book build _staging -W -n --keep-going`` with execution off, into ``_build/html``.
 
@@ -176,10 +177,41 @@ def add_launch_hint(source, target):
             "From the repository root, after `make book` has set up `.venv`, this reruns the chapter with papermill "
             "(change any `-p name value` to explore):\n\n"
             f"```bash\n.venv/bin/papermill -k python3 --cwd book {relative} out.ipynb {flags}\n```\n\n"
+            "~~~{table} The parameters of this chapter: default, value in this build, meaning.\n"
+            f":name: {parameters_table_name(source)}\n\n"
             "| parameter | default | in this build | meaning |\n|---|---|---|---|\n"
-            f"{rows}\n::::")
+            f"{rows}\n~~~\n::::")
     notebook.cells.append(nbformat.v4.new_markdown_cell(text))
     nbformat.write(notebook, str(target))
+
+
+def parameters_table_name(source):
+    """The label of the parameters table of :func:`add_launch_hint` for the chapter ``source``
+    (``book/a2_convergence_details.ipynb`` -> ``tab-a2-convergence-details-parameters``): the table is
+    numbered as every table of the book is (Table 6.6, Table B.8), and a label is what Sphinx numbers."""
+    return "tab-" + Path(source).stem.lower().replace("_", "-") + "-parameters"
+
+
+def unpin_image_heights(target):
+    """Drop the height from the metadata of every image output of the staged notebook ``target``.
+
+    IPython's "retina" figures (:func:`tetherlib.plotting.use_book_style`) record the width and the height
+    the image is to be shown at, and MyST-NB writes both into the ``<img>`` as an inline style. An inline
+    height wins over the stylesheet's ``height: auto``, so where the column is narrower than the image
+    (a phone) ``max-width: 100%`` shrinks its width and leaves its height: the figure is squashed. The width
+    alone keeps the size on a wide page, and the height then follows the image's own aspect ratio."""
+    import nbformat
+
+    notebook = nbformat.read(str(target), as_version=4)
+    changed = False
+    for cell in notebook.cells:
+        for output in cell.get("outputs", []):
+            for mime, options in output.get("metadata", {}).items():
+                if mime.startswith("image/") and isinstance(options, dict) and "height" in options:
+                    del options["height"]
+                    changed = True
+    if changed:
+        nbformat.write(notebook, str(target))
 
 
 def _injected_values(notebook):
@@ -323,6 +355,7 @@ def run_chapter(notebook, target, parameters):
         return dict(seconds=time.perf_counter() - started, stderr=[],
                     error=f"{first} (the kernel's output: {kernel_log(notebook).relative_to(ROOT)})")
     add_launch_hint(notebook, target)
+    unpin_image_heights(target)
     return dict(seconds=seconds, stderr=collapse_code(target), error=None)
 
 
