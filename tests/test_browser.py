@@ -362,7 +362,7 @@ async () => {
     const text = (a.textContent || '').trim();
     if (/^(Fig\.|Table|Listing) \S+$/.test(text)) targets.get(url.href).add(text);
   }
-  const pages = new Map();
+  const pages = new Map(), parsed = new Map();
   const missing = [];
   for (const [target, texts] of targets) {
     const [url, hash] = [target.split('#')[0], target.split('#')[1] || ''];
@@ -375,7 +375,8 @@ async () => {
     if (typeof page === 'number') missing.push(url + ' (' + page + ')');
     else if (hash && url.endsWith('.html') && !page.includes('id="' + id + '"')) missing.push(target);
     else if (hash && texts.size) {
-      const element = new DOMParser().parseFromString(page, 'text/html').getElementById(id);
+      if (!parsed.has(url)) parsed.set(url, new DOMParser().parseFromString(page, 'text/html'));
+      const element = parsed.get(url).getElementById(id);
       const number = element && element.querySelector('.caption-number');
       for (const text of texts) {
         if (number && number.textContent.trim() !== text) missing.push(target + ' (the link says ' + text + ', the target is ' + number.textContent.trim() + ')');
