@@ -675,13 +675,16 @@ def test_checks_catch_a_bad_page(browser, tmp_path):
         page.set_content(WORDS_PAGE)
         assert visible_words(page) == 9
         assert page_problems(page, max_words=9) == {} and "too_many_words" in page_problems(page, max_words=8)
-        (tmp_path / "ok.html").write_text('<p id="here">here</p>')
+        (tmp_path / "ok.html").write_text('<p id="here">here</p><figure id="fig"><figcaption><span class="caption-number">'
+                                          'Fig. 2.1 </span>A figure.</figcaption></figure>')
         (tmp_path / "links.html").write_text('<article><a href="ok.html#here">fine</a> <a href="ok.html#gone">no anchor</a> '
-                                             '<a href="missing.html">no page</a></article>')
+                                             '<a href="missing.html">no page</a> <a href="ok.html#fig">Fig. 2.1</a> '
+                                             '<a href="ok.html#fig">Fig. 2.2</a></article>')
         with serve_directory(tmp_path) as url:
             page.goto(url + "links.html")
             missing = page.evaluate(INTERNAL_LINKS_JS)
-            assert sorted(missing) == [url + "missing.html (404)", url + "ok.html#gone"], missing
+            assert sorted(missing) == [url + "missing.html (404)", url + "ok.html#fig (the link says Fig. 2.2, the target "
+                                       "is Fig. 2.1)", url + "ok.html#gone"], missing
             page.goto(url + "ok.html")
             clean = page_problems(page, max_words=10)
             assert clean == {} and layout_problems(page) == {}, clean
