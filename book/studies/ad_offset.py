@@ -60,6 +60,10 @@ class Hypothesis:
     full_deployment: np.ndarray
 
 
+SHORT_SPAN_S = 3000.0
+"""The second time span tried for the ode45 re-implementation (hypothesis (a)), s: the paper does not give one."""
+
+
 def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
     """AD and PFD of each configuration under every hypothesis the book tests for the AD offset.
 
@@ -111,7 +115,7 @@ def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
     clones = [ode45_map(c, step_deg, **loose) for c in configurations]
     record("(a) ode45, span 1 orbit", "MATLAB ode45 algorithm, dimensional Eqs. (1)-(3), defaults, "
            "t in [0, one orbit]", [(m.average_deployment("event"), m.full_deployment) for m in clones])
-    short = [ode45_map(c, step_deg, final_time_s=3000.0, **loose) for c in configurations]
+    short = [ode45_map(c, step_deg, final_time_s=SHORT_SPAN_S, **loose) for c in configurations]
     record("(a) ode45, span 3000 s", "as above, t in [0, 3000 s] (MaxStep 300 s)",
            [(m.average_deployment("event"), m.full_deployment) for m in short])
     pairs = []

@@ -397,6 +397,8 @@ PAPER_ALTITUDE_M = 1200e3
 """Section IV's altitude (Table 1)."""
 PAPER_LENGTH_M = 2850.0
 """Section IV's tether length (Table 1)."""
+AD_THRESHOLD_PP = 0.1
+"""A tether-length threshold is where AD moves by more than this many percentage points (or PFD by one IP)."""
 
 
 def paper_missions():
@@ -465,7 +467,7 @@ def map_change(lp0, tension, step_deg, eps, fraction, linear=None):
             int(np.count_nonzero(exact.outcome != linear.outcome)))
 
 
-def length_threshold(lp0, tension, fraction, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=0.1,
+def length_threshold(lp0, tension, fraction, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=AD_THRESHOLD_PP,
                      lengths_m=None, refinements=8):
     """Shortest tether (L̃′₀, T̃₀ held) at which exact gravity moves AD by more than ``ad_pp`` or PFD by one IP.
 
@@ -639,7 +641,7 @@ def first_order_comparison(lp0, tension, fraction, step_deg, lengths_m, altitude
 
 
 
-def rebound_thresholds(thresholds, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=0.1, refinements=6,
+def rebound_thresholds(thresholds, step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, ad_pp=AD_THRESHOLD_PP, refinements=6,
                        longest_m=3000e3, shortest_m=1e3, lowest_altitude_m=None):
     """The thresholds of :func:`mission_thresholds` measured with full N-body maps (:func:`rebound_map`).
 

@@ -19,7 +19,7 @@ from tetherlib.core.grid import reduce_grid
 from tetherlib.core.stepper import FULL
 from tetherlib.maps import attitude_grid, deployment_map, integrate_reduced
 from . import elastic_tether
-from .full_physics import PAPER_ALTITUDE_M, PAPER_LENGTH_M, paper_body_masses, paper_missions
+from .full_physics import AD_THRESHOLD_PP, PAPER_ALTITUDE_M, PAPER_LENGTH_M, paper_body_masses, paper_missions
 from .settings import least_passing, scan_threshold
 
 MASS_LADDER = (0.0, 0.01, 0.03, 0.1, 0.3)
@@ -56,7 +56,7 @@ def _change(mission, mu, step_deg, plain):
 
 
 def mass_thresholds(step_deg, refinements=6, low=1e-4, high=1.0, scan=13):
-    """Per mission, the smallest μ at which AD moves by 0.1 pp and at which some IP changes outcome.
+    """Per mission, the smallest μ at which AD moves by :data:`AD_THRESHOLD_PP` and at which some IP changes outcome.
 
     Scan ``scan`` log-spaced μ in [low, high], then bisect (in log μ) the first bracket ``refinements``
     times.  NaN where the change does not happen below ``high``.  Returns a list of dicts with ``ad_mu``,
@@ -69,7 +69,7 @@ def mass_thresholds(step_deg, refinements=6, low=1e-4, high=1.0, scan=13):
         plain = deployment_map(mission["lp0"], mission["tension"], step_deg)
         changes = [_change(mission, mu, step_deg, plain) for mu in grid]
         found = {}
-        for name, crossed in (("ad_mu", lambda c: abs(c[0]) >= 0.1), ("pfd_mu", lambda c: c[1] >= 1)):
+        for name, crossed in (("ad_mu", lambda c: abs(c[0]) >= AD_THRESHOLD_PP), ("pfd_mu", lambda c: c[1] >= 1)):
             found[name] = scan_threshold(grid, changes, crossed,
                                          lambda mu: _change(mission, mu, step_deg, plain), refinements)
         rows.append(dict(label=mission["label"], mass_kg=mission["mass_kg"], **found,
