@@ -146,7 +146,7 @@ def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
         lp0, tension = to_nondimensional(c.altitude_m, c.length_m, c.tension_N, c.mass_kg, c.speed_mps, mu_m3ps2=mu)
         m = deployment_map(lp0, tension, step_deg, rtol, atol)
         pairs.append((m.average_deployment, m.full_deployment))
-    record("(d) Omega from G M_e", "Omega from the nomenclature's G = 6.6742e-11, M_e = 5.98e24 kg", pairs)
+    record("(d) $\\Omega$ from $G M_e$", "Omega from the nomenclature's G = 6.6742e-11, M_e = 5.98e24 kg", pairs)
     misprinted = [ode45_map(c, step_deg, rtol, atol, misprint=True) for c in configurations]
     record("(d) misprinted Eq. (6)", "Eq. (3) with 3cos^2(phi) (the misprint of Eq. (6)), ode45 clone at the "
            "book's tolerances", [(m.average_deployment("event"), m.full_deployment) for m in misprinted])
