@@ -33,6 +33,9 @@ defines each symbol once.
 import json
 import pathlib
 import re
+from html.parser import HTMLParser
+
+import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -300,9 +303,13 @@ def test_the_rule_catches_typed_numbers():
     assert caught("```python\nx = 0.25\n```\n:::{dropdown} Misprints (0.5 mm)\nbody\n:::") == ["0.5 mm"]
 
 
-def _glued_names(notebook):
+def _glue_calls(notebook):
     code = "\n".join("".join(c["source"]) for c in notebook["cells"] if c["cell_type"] == "code")
-    return set(re.findall(r"\b(?:glue|save)\(\s*['\"]([\w.-]+)['\"]", code))
+    return re.findall(r"\b(?:glue|save)\(\s*['\"]([\w.-]+)['\"]", code)
+
+
+def _glued_names(notebook):
+    return set(_glue_calls(notebook))
 
 
 def _glue_references(text):
@@ -320,6 +327,16 @@ def test_every_glued_name_is_glued_by_its_notebook():
             used |= _glue_references(cell.get("metadata", {}).get("mystnb", {}).get("figure", {}).get("caption", ""))
         missing += [f"{path.name}: {name}" for name in sorted(used - _glued_names(notebook))]
     assert not missing, "glued in the text but never glued by the code:\n" + "\n".join(missing)
+
+
+def test_no_notebook_glues_a_name_twice():
+    """Each glued name is glued by one call of its notebook (myst-nb warns on a duplicate key, and the book is
+    built with warnings as errors)."""
+    twice = []
+    for path in sorted((ROOT / "book").glob("*.ipynb")):
+        calls = _glue_calls(json.loads(path.read_text()))
+        twice += [f"{path.name}: {name}" for name in sorted(set(calls)) if calls.count(name) > 1]
+    assert not twice, "\n".join(twice)
 
 
 _RAW_UNDERSCORE = re.compile(r"(?<![\w\\])[A-Za-z]+_[A-Za-z0-9]+")
@@ -377,3 +394,69 @@ def test_the_duplicate_check_can_fail():
     page = "\n".join([row.format("Earth's gravitational parameter"), row.format("the tether's mass")])
     symbols = [s for s, _ in notation_symbols(page)]
     assert symbols == ["\\mu", "\\mu"]
+
+
+class _ShownText(HTMLParser):
+    """The text of a built page's tables, captions and dropdown titles, without mathematics or code."""
+
+    KEPT = {"table", "figcaption", "caption", "summary"}
+    SKIPPED = {"code", "pre", "script", "style"}
+
+    def __init__(self):
+        super().__init__()
+        self.kept, self.skipped, self.math, self.parts = 0, 0, 0, []
+
+    def handle_starttag(self, tag, attrs):
+        classes = dict(attrs).get("class") or ""
+        self.kept += tag in self.KEPT
+        self.skipped += tag in self.SKIPPED
+        if tag == "span":
+            self.math = self.math + 1 if ("math" in classes.split() or self.math) else 0
+
+    def handle_endtag(self, tag):
+        self.kept -= tag in self.KEPT and self.kept > 0
+        self.skipped -= tag in self.SKIPPED and self.skipped > 0
+        if tag == "span" and self.math:
+            self.math -= 1
+
+    def handle_data(self, data):
+        if self.kept and not self.skipped and not self.math:
+            self.parts.append(data)
+
+
+def shown_underscores(html):
+    """Raw underscores ("R_e", "P_full") in the tables, captions and dropdown titles of a built page."""
+    parser = _ShownText()
+    parser.feed(html)
+    text = " ".join(parser.parts)
+    text = re.sub(r"\\\(.*?\\\)|\\\[.*?\\\]|\$[^$]*\$", " ", text)  # math MathJax has not typeset yet
+    return _RAW_UNDERSCORE.findall(text)
+
+
+@pytest.mark.book
+def test_built_tables_and_captions_show_no_raw_underscores(book_build):
+    """In the built HTML (tests/conftest.py ``book_build``), no table, caption or dropdown title, including
+    those the chapters' code writes, shows a raw underscore (issue 29, item 4)."""
+    if not book_build["html"]:
+        pytest.fail("the book did not build")
+    pages = sorted((ROOT / "_build" / "html" / "book").glob("*.html"))
+    assert pages
+    found = [f"{page.name}: {word}" for page in pages for word in shown_underscores(page.read_text())]
+    assert not found, "\n".join(found)
+    page = ('<table><tr><td>R_e <span class="math notranslate">\\(L_f\\)</span> <code>rtol_x</code></td></tr>'
+            '</table><p>outside_table</p><figcaption>P_full</figcaption>')
+    assert shown_underscores(page) == ["R_e", "P_full"]
+
+
+def test_prose_helpers_write_numbers_as_the_text_does():
+    """book/studies/prose.py: powers of ten typeset, lists joined with "and"."""
+    from studies import prose
+
+    assert prose.power_of_ten(1e-5) == "10⁻⁵"
+    assert prose.power_of_ten(1e3) == "10³"
+    assert prose.power_of_ten(3.16e-4) == "3.2 × 10⁻⁴"
+    assert prose.power_of_ten(9.96e-6) == "1.0 × 10⁻⁵"    # the mantissa rounds up to 10
+    assert prose.words([]) == "" and prose.words(["a"]) == "a" and prose.words("abc") == "a, b and c"
+    assert prose.pairs([(2.0, 1.1), (2.0, 1.4)]) == "(2, 1.1) and (2, 1.4)"
+    with pytest.raises(ValueError):
+        prose.power_of_ten(0.0)
