@@ -38,8 +38,9 @@ def chapter_pages():
 
 #: Parts whose pages are exempt from the word limits (investigations a reader may skip).
 EXEMPT_PARTS = {"Appendices"}
-#: Pages that are not prose: exempt from the word limits (the bibliography is a list of sources).
-EXEMPT_PAGES = {"book/references.html"}
+#: Pages that are not prose: exempt from the word limits (the bibliography is a list of sources, the
+#: notation page one of symbols).
+EXEMPT_PAGES = {"book/references.html", "book/notation.html"}
 #: What a reader sees at load on one page (text, tables, captions), and in the whole book, at most.
 MAX_PAGE_WORDS = 2500
 MAX_BOOK_WORDS = 15000

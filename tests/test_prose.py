@@ -370,19 +370,21 @@ def notation_symbols(text):
     return found
 
 
+def defined_twice(text):
+    """The symbols that two rows of the notation page's tables define."""
+    rows = {}
+    for symbol, row in notation_symbols(text):
+        rows.setdefault(symbol, set()).add(row)
+    return sorted(symbol for symbol, found in rows.items() if len(found) > 1)
+
+
 def test_the_notation_page_defines_each_symbol_once_with_unit_and_place():
     """Every symbol of book/notation.md's tables appears in one row only, and each row gives a meaning, a
     unit (– for none) and where the symbol is defined (a link to the section)."""
     text = (ROOT / "book" / "notation.md").read_text()
     symbols = notation_symbols(text)
     assert len(symbols) > 80
-    seen = {}
-    twice = []
-    for symbol, row in symbols:
-        if symbol in seen and seen[symbol] != row:
-            twice.append(symbol)
-        seen.setdefault(symbol, row)
-    assert not twice, f"defined twice on the notation page: {twice}"
+    assert not defined_twice(text), f"defined twice on the notation page: {defined_twice(text)}"
     for symbol, row in symbols:
         meaning, unit, place = [cell.strip() for cell in row.strip().strip("|").split("|")][1:4]
         assert meaning and unit, row
@@ -392,8 +394,9 @@ def test_the_notation_page_defines_each_symbol_once_with_unit_and_place():
 def test_the_duplicate_check_can_fail():
     row = "| $\\mu$ | {} | m³/s² | {{ref}}`sec-01-constants` |"
     page = "\n".join([row.format("Earth's gravitational parameter"), row.format("the tether's mass")])
-    symbols = [s for s, _ in notation_symbols(page)]
-    assert symbols == ["\\mu", "\\mu"]
+    assert [s for s, _ in notation_symbols(page)] == ["\\mu", "\\mu"]
+    assert defined_twice(page) == ["\\mu"]
+    assert defined_twice(row.format("Earth's gravitational parameter")) == []
 
 
 class _ShownText(HTMLParser):
