@@ -60,6 +60,10 @@ class Hypothesis:
     full_deployment: np.ndarray
 
 
+SHORT_SPAN_S = 3000.0
+"""The second time span tried for the ode45 re-implementation (hypothesis (a)), s: the paper does not give one."""
+
+
 def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
     """AD and PFD of each configuration under every hypothesis the book tests for the AD offset.
 
@@ -111,7 +115,7 @@ def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
     clones = [ode45_map(c, step_deg, **loose) for c in configurations]
     record("(a) ode45, span 1 orbit", "MATLAB ode45 algorithm, dimensional Eqs. (1)-(3), defaults, "
            "t in [0, one orbit]", [(m.average_deployment("event"), m.full_deployment) for m in clones])
-    short = [ode45_map(c, step_deg, final_time_s=3000.0, **loose) for c in configurations]
+    short = [ode45_map(c, step_deg, final_time_s=SHORT_SPAN_S, **loose) for c in configurations]
     record("(a) ode45, span 3000 s", "as above, t in [0, 3000 s] (MaxStep 300 s)",
            [(m.average_deployment("event"), m.full_deployment) for m in short])
     pairs = []
@@ -142,7 +146,7 @@ def ad_offset_study(configurations, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
         lp0, tension = to_nondimensional(c.altitude_m, c.length_m, c.tension_N, c.mass_kg, c.speed_mps, mu_m3ps2=mu)
         m = deployment_map(lp0, tension, step_deg, rtol, atol)
         pairs.append((m.average_deployment, m.full_deployment))
-    record("(d) Omega from G M_e", "Omega from the nomenclature's G = 6.6742e-11, M_e = 5.98e24 kg", pairs)
+    record("(d) $\\Omega$ from $G M_e$", "Omega from the nomenclature's G = 6.6742e-11, M_e = 5.98e24 kg", pairs)
     misprinted = [ode45_map(c, step_deg, rtol, atol, misprint=True) for c in configurations]
     record("(d) misprinted Eq. (6)", "Eq. (3) with 3cos^2(phi) (the misprint of Eq. (6)), ode45 clone at the "
            "book's tolerances", [(m.average_deployment("event"), m.full_deployment) for m in misprinted])
