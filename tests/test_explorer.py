@@ -136,7 +136,9 @@ def test_explorer_hands_the_page_the_library_constants():
     view = explorer.explore(step_deg=30, log_points=4)
     assert view.engine == "page"
     assert view.method == method_constants()
-    assert view.physics == {"mu": constants.EARTH_MU_M3PS2, "earthRadius": constants.EARTH_RADIUS_M}
+    assert view.physics == {"mu": constants.EARTH_MU_M3PS2, "earthRadius": constants.EARTH_RADIUS_M,
+                            "gravity": constants.STANDARD_GRAVITY_MPS2}
+    assert view.reference_tolerance == explorer.REFERENCE_TOLERANCE
     assert view.rtol == DEFAULT_RTOL and view.atol == DEFAULT_ATOL and view.initial_length == constants.INITIAL_LENGTH
     assert view.max_steps == DEFAULT_MAX_STEPS and view.drag == 0.0
     assert view.step_deg == 30.0 and view.step_choices == [30.0, 5.0, 2.5, 1.0]
@@ -149,7 +151,8 @@ def test_explorer_hands_the_page_the_library_constants():
     json.dumps(view.get_state(), allow_nan=False)   # what the page receives is plain JSON (no NaN)
     state_size = sum(len(str(value)) for value in view.get_state().values())
     assert state_size < 100_000, "no precomputed maps travel with the page"
-    assert view.current_ad is None and view.computed_for == {}, "the page computes the first map"
+    assert view.final_length_b64 == view.outcome_b64 == "", "the page computes the maps it draws"
+    library_maps_equal(view, tetherlib.deployment_map(view.lp0, view.tension, 30.0))   # the kernel's read-back
 
 
 def test_the_background_is_the_books_log_map(cache_dir):
@@ -168,18 +171,63 @@ def test_the_background_is_the_books_log_map(cache_dir):
     assert view.log_range == [*paper.LOG_LP0_RANGE, *paper.LOG_TENSION_RANGE]
 
 
-def test_page_eq7_uses_the_library_constants(tmp_path):
+def run_page_functions(tmp_path, calls):
+    """Call exported functions of explorer.js under Node: ``calls`` is a list of [name, [arguments]]."""
     node = shutil.which("node")
     if node is None:
         pytest.skip("node is not installed")
     shutil.copy(explorer.ESM, tmp_path / "explorer.mjs")
-    physics = json.dumps({"mu": constants.EARTH_MU_M3PS2, "earthRadius": constants.EARTH_RADIUS_M})
-    (tmp_path / "run.mjs").write_text(f"""import {{ toNondimensional }} from "./explorer.mjs";
-console.log(JSON.stringify(toNondimensional({physics}, 1000e3, 2400, 0.185, 10, 3)));""")
-    page = json.loads(subprocess.run([node, str(tmp_path / "run.mjs")], capture_output=True, text=True,
-                                     check=True).stdout)
-    expected = tetherlib.to_nondimensional(1000e3, 2400, 0.185, 10, 3)
-    assert page == pytest.approx(expected, rel=1e-14)
+    (tmp_path / "calls.json").write_text(json.dumps(calls))
+    (tmp_path / "call.mjs").write_text("""import * as page from "./explorer.mjs";
+import { readFileSync } from "fs";
+const calls = JSON.parse(readFileSync(new URL("./calls.json", import.meta.url), "utf8"));
+console.log(JSON.stringify(calls.map(([name, args]) => page[name](...args))));""")
+    done = subprocess.run([node, str(tmp_path / "call.mjs")], capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
+
+
+def test_page_eq7_is_the_librarys_to_the_bit(tmp_path):
+    """The mission panel converts with the library's constants and operations (both ways): every Table 1 row
+    and Case A step gives the book's pair exactly, and the pair back gives its T₀ and L̇₀ exactly."""
+    from studies.paper import CASE_A, TABLE_1
+
+    physics = explorer.PHYSICS
+    rng = np.random.default_rng(7)
+    missions = [(c.altitude_m, c.length_m, c.tension_N, c.mass_kg, c.speed_mps)
+                for c in (*TABLE_1, *(step.configuration for step in CASE_A))]
+    missions += [(float(rng.uniform(200e3, 36000e3)), float(rng.uniform(100, 1e5)), float(rng.uniform(0, 2)),
+                  float(rng.uniform(1, 500)), float(rng.uniform(0.1, 20))) for _ in range(200)]
+    calls = [["toNondimensional", [physics, *m]] for m in missions]
+    pairs = run_page_functions(tmp_path, calls)
+    assert [tuple(pair) for pair in pairs] == [tetherlib.to_nondimensional(*m) for m in missions]
+    back = run_page_functions(tmp_path, [["toDimensional", [physics, lp0, tension, m[0], m[1], m[3]]]
+                                         for (lp0, tension), m in zip(pairs, missions)])
+    assert [tuple(b) for b in back] == [tetherlib.to_dimensional(lp0, tension, m[0], m[1], m[3])
+                                        for (lp0, tension), m in zip(pairs, missions)]
+    row_3 = TABLE_1[2]
+    tension_N, speed = back[2]
+    assert (f"{tension_N * 1e3:.6g}", f"{speed:.6g}") == ("100", "5"), "the panel shows row 3's 100 mN and 5 m/s"
+    assert (row_3.tension_N, row_3.speed_mps) == (0.1, 5.0)
+
+
+def test_page_sums_the_ad_in_the_librarys_order(tmp_path):
+    """Given the same final lengths, the page's AD is DeploymentMap.average_deployment to the bit (NumPy's pairwise
+    summation); a plain running sum is not, for some of these maps (the test can tell them apart)."""
+    maps = [tetherlib.deployment_map(lp0, tension, step) for lp0, tension in PAIRS[:4] for step in (5.0, 2.5)]
+    maps += [tetherlib.deployment_map(2.02, 2.87, 1.0), tetherlib.deployment_map(0.37, 0.55, 15.0)]
+    rng = np.random.default_rng(3)
+    arrays = [m.final_length.ravel().tolist() for m in maps] + [rng.random(size).tolist() for size in (5, 8, 9, 127,
+                                                                                                       128, 129, 300)]
+    expected = [m.average_deployment for m in maps] + [100.0 * float(np.mean(a)) for a in arrays[len(maps):]]
+    page = run_page_functions(tmp_path, [["averageDeployment", [a]] for a in arrays])
+    assert page == expected
+    def running_sum(values):   # left to right (Python's sum() compensates, since 3.12)
+        total = 0.0
+        for value in values:
+            total += value
+        return total
+
+    assert [100.0 * (running_sum(a) / len(a)) for a in arrays] != expected
 
 
 def test_bad_input_is_rejected():
@@ -246,6 +294,9 @@ def library_maps_equal(view, expected):
     np.testing.assert_array_equal(view.final_length, expected.final_length)
     np.testing.assert_array_equal(view.outcome, expected.outcome)
     assert view.current_ad == expected.average_deployment and view.current_pfd == expected.full_deployment
+    assert view.current_extremes == explorer.extremes(expected.final_length, expected.outcome, expected.pitch_deg,
+                                                      expected.roll_deg)
+    assert view.n_angles == expected.pitch_deg.size
 
 
 def test_the_kernel_engine_computes_each_pair_set_from_python():
@@ -285,3 +336,140 @@ def test_exact_gravity_and_fine_grids_go_to_the_kernel():
     with view.hold_trait_notifications():   # both at once: the kernel computes the fine grid
         view.engine, view.step_deg = "kernel", 0.5
     assert view.n_angles == 361 and view.computed_for["step_deg"] == 0.5
+
+
+def test_reading_back_is_immediate_and_exact(monkeypatch):
+    """In the cell that sets a pair (and so under Run All), the read-back describes that pair, computed by the
+    kernel with tetherlib.deployment_map and equal to it bit for bit, whichever engine draws; `set` computes one map."""
+    view = explorer.explore(step_deg=5.0, log_points=4)
+    for lp0, tension in [(2.02, 2.87), (0.37, 0.55), (15.1, 150.7)]:
+        view.lp0, view.tension = lp0, tension
+        expected = tetherlib.deployment_map(lp0, tension)
+        library_maps_equal(view, expected)
+        assert view.computed_for == {"lp0": lp0, "tension": tension, "step_deg": 5.0, "engine": "kernel",
+                                     "drag": 0.0, "gravity": "linear"}
+        assert view.current_map.average_deployment == expected.average_deployment
+    computed = []
+    library_map = explorer.MapView.library_map
+    monkeypatch.setattr(explorer.MapView, "library_map", lambda self: computed.append(1) or library_map(self))
+    assert view.set(1.2345, 13.7) is None
+    assert computed == [1], "one map for the pair set at once"
+    library_maps_equal(view, tetherlib.deployment_map(1.2345, 13.7))
+    view.set(tension=0.9, step_deg=2.5)
+    library_maps_equal(view, tetherlib.deployment_map(1.2345, 0.9, 2.5))
+    with pytest.raises(ValueError, match=r"^tension must be in \[0.1, 220\]"):
+        view.set(3.3, 500.0)
+    assert (view.lp0, view.tension, view.step_deg) == (1.2345, 0.9, 2.5), "a rejected pair changes nothing"
+    with pytest.raises(ValueError, match="^step_deg under 1 deg needs engine='kernel'"):
+        view.set(step_deg=0.5)
+    library_maps_equal(view, tetherlib.deployment_map(1.2345, 0.9, 2.5))
+    # the page's report of what it drew does not touch the kernel's read-back
+    view.set_state({"page_map": {"lp0": 1.2345, "tension": 0.9, "step_deg": 2.5, "ad": 1.0, "pfd": 0.0}})
+    assert view.current_ad == tetherlib.deployment_map(1.2345, 0.9, 2.5).average_deployment
+    assert view.page_map["ad"] == 1.0
+
+
+def test_a_pair_from_the_page_is_computed_by_the_kernel_at_once():
+    """A pair the page sends (typed, dragged) arrives as one state update: one map, read back exactly."""
+    view = explorer.explore(step_deg=30, log_points=4)
+    view.set_state({"lp0": 6.66, "tension": 41.3, "step_deg": 15.0})
+    library_maps_equal(view, tetherlib.deployment_map(6.66, 41.3, 15.0))
+
+
+def test_the_shipped_background_is_current_and_used(cache_dir):
+    """The package's background log map is the one explore() asks for (the library's tolerances, 101 points, 5°),
+    computed by these kernel sources with the sweep settings of today's library; explore() reads it, computing
+    and caching nothing, and shades the page's log map from it."""
+    from tetherlib.core.kernel import source_hash
+    from tetherlib.plotting import deployment_shade
+
+    shipped = explorer.shipped_background()
+    assert shipped is not None, f"{explorer.BACKGROUND_FILE} is missing: run tools/explorer_background.py"
+    assert shipped["kernel_sources"] == source_hash(), "the kernels changed: run tools/explorer_background.py"
+    assert shipped["settings"] == explorer.background_sweep(2, progress=False).settings
+    np.testing.assert_array_equal(shipped["lp0"], tetherlib.log_values(*explorer.LP0_RANGE, 101))
+    np.testing.assert_array_equal(shipped["tension"], tetherlib.log_values(*explorer.TENSION_RANGE, 101))
+    cached = sorted(cache_dir.rglob("*"))
+    view = explorer.explore(step_deg=30)
+    assert explorer.background().source == "package data"
+    assert sorted(cache_dir.rglob("*")) == cached, "nothing computed for the background"
+    shades = deployment_shade(shipped["average_deployment"], shipped["full_deployment"] >= 100.0).astype(np.uint8)
+    assert view.log_shades_b64 == base64.b64encode(shades.tobytes()).decode("ascii")
+    assert view.log_lp0_count == view.log_tension_count == 101
+
+
+def test_the_shipped_background_holds_the_sweep_it_names(cache_dir):
+    """Sixteen pairs of the shipped map against a fresh sweep of them (bit for bit: a sweep's pairs do not depend
+    on the grid around them); the whole map in the slow test below."""
+    shipped = explorer.shipped_background()
+    rng = np.random.default_rng(11)
+    rows, columns = np.sort(rng.choice(101, 4, replace=False)), np.sort(rng.choice(101, 4, replace=False))
+    fresh = tetherlib.sweep(shipped["lp0"][columns], shipped["tension"][rows], explorer.LOG_STEP_DEG, DEFAULT_RTOL,
+                            DEFAULT_ATOL, progress=False)
+    np.testing.assert_array_equal(shipped["average_deployment"][np.ix_(rows, columns)], fresh.average_deployment)
+    np.testing.assert_array_equal(shipped["full_deployment"][np.ix_(rows, columns)], fresh.full_deployment)
+
+
+@pytest.mark.slow
+def test_the_shipped_background_equals_a_fresh_sweep(cache_dir):
+    """The whole shipped map against a fresh 101 × 101 sweep (an empty cache; about a minute on two cores)."""
+    import explorer_background   # tools/explorer_background.py
+
+    assert explorer_background.differences(explorer.shipped_background(),
+                                            explorer.background_sweep(progress=False)) == []
+
+
+def test_the_background_is_computed_where_the_shipped_one_does_not_hold(monkeypatch):
+    """Other kernel sources, points or tolerances than the shipped file's: the background is swept (with the
+    progress bar the caller asked for), never read from a file made for another map."""
+    swept = []
+    monkeypatch.setattr(explorer, "background_sweep", lambda *args, **kwargs: swept.append((args, kwargs)) or
+                        tetherlib.sweep([0.2, 22.0], [0.1, 220.0], 90.0, progress=False))
+    assert explorer.background().source == "package data" and swept == []
+    assert explorer.background(101, 1e-6, 1e-9).source == "sweep"
+    assert explorer.background(51).source == "sweep"
+    monkeypatch.setattr(explorer, "source_hash", lambda: "other kernels")
+    assert explorer.background(progress=False).source == "sweep"
+    assert swept[-1] == ((101, DEFAULT_RTOL, DEFAULT_ATOL), {"progress": False})
+    monkeypatch.setattr(explorer, "BACKGROUND_FILE", explorer.BACKGROUND_FILE.with_name("missing.npz"))
+    assert explorer.shipped_background() is None
+
+
+def test_the_book_hands_the_explorer_table_1():
+    """Chapter 05's references are Table 1's rows (rows 6 and 8, one configuration, once) with the paper's printed
+    AD and PFD at the book's pairs, and its mission row 3's, the library's default mission."""
+    from studies import explorer_references, paper
+
+    references = explorer_references.table_1_references()
+    assert len(references) == len({c.nondimensional for c in paper.TABLE_1}) == 8
+    assert references[2] == {"label": "the paper's Table 1, row 3 (Fig. 5)", "lp0": paper.TABLE_1[2].nondimensional[0],
+                             "tension": paper.TABLE_1[2].nondimensional[1], "ad": 76.98, "pfd": 16.58}
+    assert references[5]["label"] == "the paper's Table 1, rows 6 and 8 (Figs. 7, 10)"
+    assert explorer_references.starting_mission() == explorer.MISSION
+    view = explorer.explore(step_deg=30, log_points=4, mission=explorer_references.starting_mission(),
+                            references=references)
+    assert (view.lp0, view.tension) == paper.TABLE_1[2].nondimensional
+    assert view.references == references and view.dimensional == explorer.MISSION
+    with pytest.raises(ValueError, match="^each reference must be a dict"):
+        explorer.explore(step_deg=30, log_points=4, references=[{"label": "x"}])
+    with pytest.raises(ValueError, match="^mission must be a dict"):
+        explorer.explore(step_deg=30, log_points=4, mission={"altitude_km": 1.0})
+
+
+def test_the_page_shows_a_printed_value_beside_its_pair(tmp_path):
+    """referencesNear / referenceText (the readout beside AD and PFD): a Table 1 pair shows the paper's values,
+    a pair within 4 significant digits of one shows them with the row's own pair, any other pair nothing."""
+    from studies import explorer_references
+
+    references = explorer_references.table_1_references()
+    row_3, rows_6_8 = references[2], references[5]
+    pairs = [(row_3["lp0"], row_3["tension"]), (1.8332, 2.1891), (2.02, 2.87), (rows_6_8["lp0"], rows_6_8["tension"])]
+    found = run_page_functions(tmp_path, [["referencesNear", [references, lp0, tension, explorer.REFERENCE_TOLERANCE]]
+                                          for lp0, tension in pairs])
+    texts = run_page_functions(tmp_path, [["referenceText", [near, lp0, tension]]
+                                          for near, (lp0, tension) in zip(found, pairs)])
+    assert texts[0] == "printed in the paper's Table 1, row 3 (Fig. 5): AD 76.98 %, PFD 16.58 %"
+    assert texts[1] == ("printed in the paper's Table 1, row 3 (Fig. 5) at its (L̃′₀, T̃₀) = (1.83299, 2.1887): "
+                        "AD 76.98 %, PFD 16.58 %")
+    assert texts[2] == ""
+    assert texts[3] == "printed in the paper's Table 1, rows 6 and 8 (Figs. 7, 10): AD 88.43 %, PFD 48.14 %"

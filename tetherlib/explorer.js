@@ -5,7 +5,8 @@
 // cartesian=True and event_checks=0 (Dormand–Prince 5(4), SciPy's step control, Hairer's initial
 // step, terminal events L' = 0 — also a dip below 0 that recovers inside one step — and L = 1
 // located on the dense output), of tetherlib/core/equations.py `rhs_cartesian` and
-// `cartesian_from_spherical`, and of the symmetries of tetherlib/core/grid.py `reduce_grid`.
+// `cartesian_from_spherical`, of the symmetries of tetherlib/core/grid.py `reduce_grid`, and of the order
+// in which NumPy sums the final lengths into the AD (`pairwiseSum`), so that the page's AD is the library's.
 // Every constant of the method comes from Python (`method_constants()`, the `method` traitlet);
 // the literals left here are the ones written inline in the Python functions ported.
 
@@ -295,9 +296,8 @@ export function deploymentMap(kernel, lp0, tension, stepDeg, settings) {
       finalLength[k] = finalLength[source]; outcome[k] = outcome[source]; steps[k] = steps[source];
     }
   }
-  let sum = 0.0, full = 0, failed = 0, worst = -1, best = -1;
+  let full = 0, failed = 0, worst = -1, best = -1;
   for (let k = 0; k < n * n; k++) {
-    sum += finalLength[k];
     if (outcome[k] === kernel.FULL) full += 1;
     if (outcome[k] === kernel.FAILED) { failed += 1; continue; }
     if (worst < 0 || finalLength[k] < finalLength[worst]) worst = k;
@@ -306,10 +306,41 @@ export function deploymentMap(kernel, lp0, tension, stepDeg, settings) {
   const ip = k => (k < 0 ? null : { pitchDeg: angles[Math.floor(k / n)], rollDeg: angles[k % n], finalLength: finalLength[k] });
   return {
     lp0, tension, stepDeg, n, angles, finalLength, outcome, steps, trajectories,
-    ad: failed ? NaN : 100.0 * (sum / (n * n)), pfd: failed ? NaN : 100.0 * full / (n * n), failed,
+    ad: failed ? NaN : averageDeployment(finalLength), pfd: failed ? NaN : 100.0 * full / (n * n), failed,
     worst: ip(worst), best: ip(best), extremes: mapExtremes(finalLength, outcome, angles, kernel.FAILED),
   };
 }
+
+// NumPy's pairwise summation of float64 values (numpy/_core/src/umath/loops_utils.h.src, `pairwise_sum`,
+// blocks of 128 summed by 8 accumulators), which `np.mean` applies to a contiguous array: the n values
+// from a[start] summed in NumPy's order, so that the same values give the same sum to the last bit.
+export function pairwiseSum(a, start, n) {
+  if (n < 8) {
+    let res = 0.0;
+    for (let i = 0; i < n; i++) res += a[start + i];
+    return res;
+  }
+  if (n <= 128) {
+    let r0 = a[start], r1 = a[start + 1], r2 = a[start + 2], r3 = a[start + 3];
+    let r4 = a[start + 4], r5 = a[start + 5], r6 = a[start + 6], r7 = a[start + 7];
+    let i = 8;
+    for (; i < n - (n % 8); i += 8) {
+      const b = start + i;
+      r0 += a[b]; r1 += a[b + 1]; r2 += a[b + 2]; r3 += a[b + 3];
+      r4 += a[b + 4]; r5 += a[b + 5]; r6 += a[b + 6]; r7 += a[b + 7];
+    }
+    let res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7));
+    for (; i < n; i++) res += a[start + i];
+    return res;
+  }
+  let n2 = Math.floor(n / 2);
+  n2 -= n2 % 8;
+  return pairwiseSum(a, start, n2) + pairwiseSum(a, start + n2, n - n2);
+}
+
+// maps.DeploymentMap.average_deployment: 100 · np.mean(final_length), the sum starting from NumPy's 0.
+export const averageDeployment = finalLength =>
+  100.0 * ((0.0 + pairwiseSum(finalLength, 0, finalLength.length)) / finalLength.length);
 
 // explorer.extremes: the worst and best IP with ties counted.  IPs within `tolerance` of the smallest
 // (largest) final length share the worst (best); the one shown is the tied IP closest to the local
@@ -362,10 +393,20 @@ export function trajectory(kernel, lp0, tension, pitchDeg, rollDeg, settings, sa
                               finalTime: r.finalTime, lp0, tension, pitch0Deg: pitchDeg, roll0Deg: rollDeg });
 }
 
-// Eq. (7) as tetherlib.parameters.to_nondimensional, with the library's μ and R_e.
+// Eq. (7) both ways, operation by operation as tetherlib.parameters (orbital_rate, to_nondimensional,
+// to_dimensional), with the library's μ and R_e (the `physics` traitlet): the same bits as Python's.
+export function orbitalRate(physics, altitudeM) {
+  const radius = physics.earthRadius + altitudeM;
+  return Math.sqrt(physics.mu / radius) / radius;
+}
 export function toNondimensional(physics, altitudeM, lengthM, tensionN, massKg, speedMps) {
-  const omega = Math.sqrt(physics.mu / Math.pow(physics.earthRadius + altitudeM, 3));
-  return [speedMps / (omega * lengthM), tensionN / (massKg * lengthM * (omega * omega))];
+  const omega = orbitalRate(physics, altitudeM);
+  return [speedMps / (omega * lengthM), (tensionN / massKg) / (lengthM * omega * omega)];
+}
+// (T₀ in N, L̇₀ in m/s) of a pair for the mission's h, L_f, m̄
+export function toDimensional(physics, lp0, tension, altitudeM, lengthM, massKg) {
+  const omega = orbitalRate(physics, altitudeM);
+  return [tension * massKg * lengthM * (omega * omega), lp0 * omega * lengthM];
 }
 
 // ---------------------------------------------------------------- drawing
@@ -374,6 +415,7 @@ const GRAYS = ["#000000", "#333333", "#666666", "#999999", "#cccccc", "#ffffff"]
 const LABELS = ["[0, 10)", "[10, 25)", "[25, 50)", "[50, 75)", "[75, 100)", "100"];
 const LP = "L\u0303\u2032\u2080", TT = "T\u0303\u2080";   // L̃′₀, T̃₀
 const LF = "L<sub>f</sub>";   // the tether length (in HTML: Unicode has no subscript f)
+const FAILED_RGB = [214, 39, 40];
 
 function decode(b64) {
   const raw = atob(b64 || "");
@@ -388,13 +430,40 @@ function shadeOfLength(length, full, failed) {
   const p = 100 * length;
   return p < 10 ? 0 : p < 25 ? 1 : p < 50 ? 2 : p < 75 ? 3 : 4;
 }
+
+// Canvases are drawn in fixed logical units (`canvas.logical`, which the layout below and the mapping of a
+// click use) on a backing store of the size the canvas is shown at times the device's pixel ratio, so that
+// cells, lines and text are sharp on any screen; `canvas.redraw` repeats its last drawing when that changes.
+function makeCanvas(width, height, className, style, title = "") {
+  const canvas = el("canvas", { width, height, className, title }, style);
+  canvas.logical = { width, height };
+  return canvas;
+}
+function prepare(canvas) {
+  const { width: W, height: H } = canvas.logical;
+  const shown = canvas.getBoundingClientRect().width;
+  const scale = (shown > 0 ? shown / W : 1) * (window.devicePixelRatio || 1);
+  const bw = Math.max(1, Math.round(W * scale)), bh = Math.max(1, Math.round(H * scale));
+  if (canvas.width !== bw) canvas.width = bw;
+  if (canvas.height !== bh) canvas.height = bh;
+  const ctx = canvas.getContext("2d");
+  ctx.setTransform(bw / W, 0, 0, bh / H, 0, 0);
+  return { ctx, W, H };
+}
+// (logical x, y) of a pointer event over a canvas
+function pointerAt(canvas, event) {
+  const rect = canvas.getBoundingClientRect();
+  return [(event.clientX - rect.left) * canvas.logical.width / rect.width,
+          (event.clientY - rect.top) * canvas.logical.height / rect.height];
+}
+
 function blit(ctx, cols, rows, shadeAt, x, y, w, h) {
   if (!cols || !rows) return;
   const off = document.createElement("canvas"); off.width = cols; off.height = rows;
   const octx = off.getContext("2d"), image = octx.createImageData(cols, rows);
   for (let i = 0; i < rows; i++) for (let j = 0; j < cols; j++) {
     const s = shadeAt(i * cols + j), p = 4 * ((rows - 1 - i) * cols + j);
-    const level = s < 0 ? [214, 39, 40] : [51 * s, 51 * s, 51 * s];
+    const level = s < 0 ? FAILED_RGB : [51 * s, 51 * s, 51 * s];
     image.data[p] = level[0]; image.data[p + 1] = level[1]; image.data[p + 2] = level[2]; image.data[p + 3] = 255;
   }
   octx.putImageData(image, 0, 0);
@@ -404,7 +473,7 @@ function blit(ctx, cols, rows, shadeAt, x, y, w, h) {
 const fmt = (x, digits) => (Number.isFinite(x) ? x.toFixed(digits) : "n/a");
 const BOX = { left: 44, bottom: 34, top: 8, right: 8 };
 
-function axesFrame(ctx, W, H) {
+function axesFrame(W, H) {
   return { x: BOX.left, y: BOX.top, w: W - BOX.left - BOX.right, h: H - BOX.top - BOX.bottom };
 }
 function labels(ctx, W, H, f, xlabel, ylabel) {
@@ -414,10 +483,11 @@ function labels(ctx, W, H, f, xlabel, ylabel) {
 }
 
 function drawAttitudeMap(canvas, n, shadeAt, selected) {
-  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height, f = axesFrame(ctx, W, H);
+  canvas.redraw = () => drawAttitudeMap(canvas, n, shadeAt, selected);
+  const { ctx, W, H } = prepare(canvas), f = axesFrame(W, H);
   ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
   blit(ctx, n, n, shadeAt, f.x, f.y, f.w, f.h);
-  ctx.strokeStyle = "#444"; ctx.strokeRect(f.x, f.y, f.w, f.h);
+  ctx.strokeStyle = "#444"; ctx.lineWidth = 1; ctx.strokeRect(f.x, f.y, f.w, f.h);
   ctx.fillStyle = "#000"; ctx.font = "11px sans-serif";
   for (const deg of [-90, -45, 0, 45, 90]) {
     const u = (deg + 90) / 180;
@@ -433,13 +503,14 @@ function drawAttitudeMap(canvas, n, shadeAt, selected) {
 }
 
 function drawLogMap(canvas, shades, nl, nt, range, point) {
-  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height, f = axesFrame(ctx, W, H);
+  canvas.redraw = () => drawLogMap(canvas, shades, nl, nt, range, point);
+  const { ctx, W, H } = prepare(canvas), f = axesFrame(W, H);
   ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
   blit(ctx, nl, nt, k => shades[k], f.x, f.y, f.w, f.h);
   const lx = Math.log10(range[0]), ux = Math.log10(range[1]), ly = Math.log10(range[2]), uy = Math.log10(range[3]);
   const X = v => f.x + (Math.log10(v) - lx) / (ux - lx) * f.w;
   const Y = v => f.y + f.h - (Math.log10(v) - ly) / (uy - ly) * f.h;
-  ctx.strokeStyle = "#444"; ctx.strokeRect(f.x, f.y, f.w, f.h);
+  ctx.strokeStyle = "#444"; ctx.lineWidth = 1; ctx.strokeRect(f.x, f.y, f.w, f.h);
   ctx.fillStyle = "#000"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
   for (const v of [range[0], 1, 10, range[1]]) ctx.fillText(String(v), X(v), H - BOX.bottom + 14);
   ctx.textAlign = "right";
@@ -447,6 +518,50 @@ function drawLogMap(canvas, shades, nl, nt, range, point) {
   labels(ctx, W, H, f, LP, TT);
   ctx.strokeStyle = "#d62728"; ctx.lineWidth = 2; ctx.beginPath();
   ctx.arc(X(point[0]), Y(point[1]), 5, 0, 2 * Math.PI); ctx.stroke(); ctx.lineWidth = 1;
+}
+
+// The magnifier: a k × k window of the map's IPs, rows i0 .. i0 + k − 1 (θ₀, highest on top) and columns
+// j0 .. j0 + k − 1 (φ₀), `cell` CSS px a cell (its canvas is shown at its logical size), each cell labelled
+// with its final length in % of L_f and the axes with θ₀ and φ₀: cells a finger can tap.
+const MAG = { left: 40, top: 4, right: 4, bottom: 22 };
+function magnifierSize(k, cell) {
+  return { width: MAG.left + k * cell + MAG.right, height: MAG.top + k * cell + MAG.bottom };
+}
+function drawMagnifier(canvas, m, window_, shadeAt, selected) {
+  canvas.redraw = () => drawMagnifier(canvas, m, window_, shadeAt, selected);
+  const { ctx, W, H } = prepare(canvas), { i0, j0, k, cell } = window_;
+  ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
+  ctx.font = "11px sans-serif"; ctx.textAlign = "center";
+  for (let r = 0; r < k; r++) {
+    const i = i0 + k - 1 - r;
+    for (let c = 0; c < k; c++) {
+      const j = j0 + c, index = i * m.n + j, shade = shadeAt(index), x = MAG.left + c * cell, y = MAG.top + r * cell;
+      ctx.fillStyle = shade < 0 ? `rgb(${FAILED_RGB})` : GRAYS[shade];
+      ctx.fillRect(x, y, cell, cell);
+      ctx.fillStyle = shade >= 0 && shade <= 2 ? "#fff" : "#000";
+      const length = m.finalLength[index];
+      ctx.fillText(shade < 0 ? "\u00d7" : String(Math.round(100 * length)), x + cell / 2, y + cell / 2 + 4);
+    }
+  }
+  ctx.strokeStyle = "#888"; ctx.lineWidth = 1;
+  for (let c = 0; c <= k; c++) {
+    ctx.beginPath(); ctx.moveTo(MAG.left + c * cell, MAG.top); ctx.lineTo(MAG.left + c * cell, MAG.top + k * cell); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(MAG.left, MAG.top + c * cell); ctx.lineTo(MAG.left + k * cell, MAG.top + c * cell); ctx.stroke();
+  }
+  ctx.fillStyle = "#000"; ctx.font = "10px sans-serif";
+  for (let r = 0; r < k; r++) {
+    ctx.textAlign = "right";
+    ctx.fillText(`${+m.angles[i0 + k - 1 - r].toFixed(2)}\u00b0`, MAG.left - 3, MAG.top + r * cell + cell / 2 + 3);
+  }
+  ctx.textAlign = "center";
+  for (let c = 0; c < k; c++) ctx.fillText(`${+m.angles[j0 + c].toFixed(2)}\u00b0`, MAG.left + c * cell + cell / 2, H - 8);
+  if (selected) {
+    const [i, j] = selected, r = i0 + k - 1 - i, c = j - j0;
+    if (r >= 0 && r < k && c >= 0 && c < k) {
+      ctx.strokeStyle = "#d62728"; ctx.lineWidth = 3;
+      ctx.strokeRect(MAG.left + c * cell + 1.5, MAG.top + r * cell + 1.5, cell - 3, cell - 3); ctx.lineWidth = 1;
+    }
+  }
 }
 
 function niceTicks(lo, hi) {
@@ -494,7 +609,8 @@ function drawLines(ctx, f, series, xlabel, ylabel, equal) {
 }
 
 function drawTrajectory(canvas, run) {
-  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height;
+  canvas.redraw = () => drawTrajectory(canvas, run);
+  const { ctx, W, H } = prepare(canvas);
   ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
   const panelH = (H - 20) / 3 - 34;
   const boxes = [0, 1, 2].map(k => ({ x: 46, y: 8 + k * (panelH + 34), w: W - 56, h: panelH }));
@@ -504,7 +620,8 @@ function drawTrajectory(canvas, run) {
 }
 
 function drawPath(canvas, run) {
-  const ctx = canvas.getContext("2d"), W = canvas.width, H = canvas.height;
+  canvas.redraw = () => drawPath(canvas, run);
+  const { ctx, W, H } = prepare(canvas);
   ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
   const half = (W - 30) / 2;
   drawLines(ctx, { x: 44, y: 8, w: half - 44, h: H - 50 }, [{ x: run.y, y: run.x, color: "#000" }],
@@ -524,12 +641,6 @@ function el(tag, attributes = {}, style = "") {
 }
 
 // Float64Array / Int8Array <-> base64 (the map traits `final_length_b64`, `outcome_b64`)
-function toBase64(typed) {
-  const bytes = new Uint8Array(typed.buffer, typed.byteOffset, typed.byteLength);
-  let text = "";
-  for (let i = 0; i < bytes.length; i += 8192) text += String.fromCharCode.apply(null, bytes.subarray(i, i + 8192));
-  return btoa(text);
-}
 function fromBase64(b64, Type) {
   const raw = decode(b64);
   return new Type(raw.buffer, 0, raw.length / Type.BYTES_PER_ELEMENT);
@@ -548,6 +659,25 @@ function extremesText(e) {
   return `${part("worst", e.worst)}; ${part("best", e.best)}`;
 }
 
+// The references (printed results, e.g. the paper's Table 1) whose pair is the pair shown to within
+// `tolerance` (relative, in both L̃′₀ and T̃₀; explorer.REFERENCE_TOLERANCE), and the text shown beside the
+// page's AD and PFD: their printed AD and PFD, with their pair when it is not exactly the one shown.
+export function referencesNear(references, lp0, tension, tolerance) {
+  const near = (a, b) => Math.abs(a - b) <= tolerance * Math.abs(b);
+  return (references || []).filter(r => near(lp0, r.lp0) && near(tension, r.tension));
+}
+export function referenceText(found, lp0, tension) {
+  if (!found.length) return "";
+  const printed = found[0];
+  const same = found.every(r => r.ad === printed.ad && r.pfd === printed.pfd);
+  const label = found.map(r => r.label).join("; ");
+  const values = same ? `AD ${printed.ad} %, PFD ${printed.pfd} %`
+    : found.map(r => `${r.label}: AD ${r.ad} %, PFD ${r.pfd} %`).join("; ");
+  const exact = printed.lp0 === lp0 && printed.tension === tension;
+  const where = exact ? "" : ` at its (${LP}, ${TT}) = (${show6(printed.lp0)}, ${show6(printed.tension)})`;
+  return `printed in ${label}${where}: ${values}`;
+}
+
 function render({ model, el: host }) {
   const root = el("div", { className: "tetherlib-explorer" },
                   "font-family: sans-serif; font-size: 14px; max-width: 820px; box-sizing: border-box;");
@@ -557,11 +687,12 @@ function render({ model, el: host }) {
     const row = el("label", {}, "display: flex; flex-wrap: wrap; align-items: center; gap: 6px; flex: 1 1 300px;");
     const text = el("span", { textContent: label + " =" }, "min-width: 3em;");
     const box = el("input", { type: "number", className: "tl-number-" + name, min: String(lo), max: String(hi),
-                              step: "any", title: `${label} in [${lo}, ${hi}]` }, "width: 9.5em;");
+                              step: "any", title: `${label} in [${lo}, ${hi}]` },
+                   "width: 9.5em; min-height: 32px; box-sizing: border-box;");
     const slider = el("input", { type: "range", className: "tl-slider-" + name, min: String(Math.log10(lo)),
                                  max: String(Math.log10(hi)), step: "any",
                                  title: `log slider, ${label} in [${lo}, ${hi}] (a drag sets 4 significant digits)` },
-                      "flex: 1 1 120px; min-width: 100px;");
+                      "flex: 1 1 120px; min-width: 100px; min-height: 32px;");
     row.append(text, box, slider);
     controls.append(row);
     return { box, slider, lo, hi, label, name };
@@ -569,7 +700,7 @@ function render({ model, el: host }) {
   const lp0Pair = makePair("lp0", LP, range[0], range[1]);
   const tensionPair = makePair("tension", TT, range[2], range[3]);
   const stepRow = el("label", {}, "display: flex; align-items: center; gap: 6px;");
-  const stepSelect = el("select", { className: "tl-step" });
+  const stepSelect = el("select", { className: "tl-step" }, "min-height: 32px;");
   const addStep = value => {
     if ([...stepSelect.options].some(o => parseFloat(o.value) === value)) return;
     stepSelect.append(el("option", { value: String(value), textContent: `${value}\u00b0` }));
@@ -579,7 +710,7 @@ function render({ model, el: host }) {
   controls.append(stepRow);
   const notice = el("div", { className: "tl-notice", role: "status" }, "font-size: 13px; color: #a0522d; min-height: 1em;");
 
-  // the mission panel: Eq. (7) with the library's constants, both ways
+  // the mission panel: Eq. (7) both ways, with the library's constants (the `physics` traitlet)
   const physics = model.get("physics");
   const dimensional = el("details", { className: "tl-dimensional" }, "margin: 6px 0;");
   dimensional.append(el("summary", { innerHTML: `from a mission: h, ${LF}, T\u2080, m\u0304, L\u0307\u2080 \u2192 Eq. (7)` }));
@@ -590,28 +721,47 @@ function render({ model, el: host }) {
                                        ["speed_mps", "L\u0307\u2080 (m/s)", 1]]) {
     const item = el("label", {}, "display: flex; align-items: center; gap: 4px;");
     const box = el("input", { type: "number", className: "tl-dim-" + name, step: "any", min: "0",
-                              value: String(model.get("dimensional")[name]) }, "width: 6.5em;");
+                              value: String(model.get("dimensional")[name]) },
+                   "width: 6.5em; min-height: 32px; box-sizing: border-box;");
     dimBoxes[name] = { box, factor };
     item.append(el("span", { innerHTML: label }), box);
     dimRow.append(item);
   }
   const dimMessage = el("div", { className: "tl-dim-result" }, "font-family: monospace; margin-top: 4px;");
-  dimensional.append(dimRow, dimMessage);
+  const dimConstants = el("div", { className: "tl-dim-constants" }, "font-size: 12px; color: #444; margin-top: 4px;");
+  dimConstants.innerHTML = `the book's constants: \u03bc = g R<sub>e</sub>\u00b2 = ${show6(physics.mu)} m\u00b3/s\u00b2 ` +
+    `(g = ${physics.gravity} m/s\u00b2, R<sub>e</sub> = ${physics.earthRadius / 1e3} km), ` +
+    `\u03a9 = \u221a(\u03bc/(R<sub>e</sub> + h)\u00b3)`;
+  dimensional.append(dimRow, dimMessage, dimConstants);
 
   const readout = el("div", {}, "margin: 6px 0; font-family: monospace; display: flex; flex-wrap: wrap; gap: 4px 16px;");
   const ad = el("span", { className: "tl-ad" }), pfd = el("span", { className: "tl-pfd" });
+  const paper = el("span", { className: "tl-paper", title: "the printed result whose pair this is" },
+                   "font-family: sans-serif; font-size: 12px; color: #1f4e79; align-self: center;");
   const extremes = el("span", { className: "tl-extremes",
                                 title: "ties: final lengths within 1e-9; shown: the tied IP closest to the local " +
                                        "vertical, then the larger \u03b8\u2080, then the larger \u03c6\u2080" },
                       "font-size: 12px;");
   const point = el("div", { className: "tl-point" }, "font-size: 12px; color: #444;");
-  readout.append(ad, pfd, extremes);
-  const canvasStyle = "width: 100%; max-width: 400px; height: auto; flex: 1 1 280px;";
+  readout.append(ad, pfd, paper, extremes);
+  const canvasStyle = "display: block; width: 100%; height: auto;";
   const figures = el("div", {}, "display: flex; flex-wrap: wrap; align-items: flex-start; gap: 12px; width: 100%;");
-  const attitude = el("canvas", { width: 330, height: 310, className: "tl-attitude-map",
-                                  title: "click an initial position for its trajectory" }, canvasStyle);
-  const logmap = el("canvas", { width: 330, height: 310, className: "tl-log-map" }, canvasStyle);
-  figures.append(attitude, logmap);
+  const attitudeBox = el("div", {}, "flex: 1 1 280px; max-width: 400px; min-width: 0;");
+  const attitude = makeCanvas(330, 310, "tl-attitude-map", canvasStyle,
+                              "click an initial position for its trajectory (on a touch screen: tap to magnify)");
+  const magnifier = el("div", { className: "tl-magnifier", hidden: true }, "margin-top: 6px;");
+  const magnifierInfo = el("span", { className: "tl-magnifier-info" }, "font-size: 12px;");
+  const magnifierClose = el("button", { type: "button", className: "tl-magnifier-close", textContent: "close" },
+                            "min-height: 32px; min-width: 48px; margin-left: 8px;");
+  const magnifierHead = el("div", {}, "display: flex; align-items: center; justify-content: space-between; gap: 6px;");
+  magnifierHead.append(magnifierInfo, magnifierClose);
+  const magnifierCanvas = makeCanvas(100, 100, "tl-magnifier-map", "display: block; margin-top: 4px; touch-action: manipulation;");
+  magnifier.append(magnifierHead, magnifierCanvas);
+  attitudeBox.append(attitude, magnifier);
+  const logBox = el("div", {}, "flex: 1 1 280px; max-width: 400px; min-width: 0;");
+  const logmap = makeCanvas(330, 310, "tl-log-map", canvasStyle);
+  logBox.append(logmap);
+  figures.append(attitudeBox, logBox);
   const legend = el("div", {}, "display: flex; flex-wrap: wrap; gap: 4px 10px; font-size: 12px; margin-top: 4px;");
   GRAYS.forEach((g, i) => {
     const item = el("span");
@@ -621,11 +771,12 @@ function render({ model, el: host }) {
   });
   const note = el("div", {}, "font-size: 12px; color: #555; margin-top: 4px;");
   note.textContent = "Left: final length over the initial positions (6 shades, white = full deployment; red: failed); " +
-    `click a cell for its trajectory. Right: AD over (${LP}, ${TT}); red: this pair.`;
+    `click a cell for its trajectory (on a touch screen, a tap magnifies the cells around it). ` +
+    `Right: AD over (${LP}, ${TT}); red: this pair.`;
   const runInfo = el("div", { className: "tl-trajectory-info" }, "font-family: monospace; font-size: 12px; margin-top: 8px;");
   const runFigures = el("div", {}, "display: none; flex-wrap: wrap; align-items: flex-start; gap: 12px; width: 100%;");
-  const history = el("canvas", { width: 330, height: 360, className: "tl-trajectory" }, canvasStyle);
-  const path = el("canvas", { width: 400, height: 240, className: "tl-path" }, canvasStyle + "max-width: 480px;");
+  const history = makeCanvas(330, 360, "tl-trajectory", canvasStyle + "flex: 1 1 280px; max-width: 400px; min-width: 0;");
+  const path = makeCanvas(400, 240, "tl-path", canvasStyle + "flex: 1 1 280px; max-width: 480px; min-width: 0;");
   runFigures.append(history, path);
   root.append(controls, notice, dimensional, readout, point, figures, legend, note, runInfo, runFigures);
   host.append(root);
@@ -635,9 +786,24 @@ function render({ model, el: host }) {
   const settings = () => ({ rtol: model.get("rtol"), atol: model.get("atol"), initialLength: model.get("initial_length"),
                             maxSteps: model.get("max_steps"), drag: model.get("drag") });
   const byPage = () => model.get("engine") !== "kernel";
+  const referenceTolerance = model.get("reference_tolerance");
   let state = { lp0: model.get("lp0"), tension: model.get("tension"), stepDeg: model.get("step_deg") };
-  let map = null, timer = null;
+  let map = null, timer = null, selected = null, lens = null, pointerType = "mouse";
   addStep(state.stepDeg);
+
+  // Every canvas is redrawn at its new size when the layout or the device's pixel ratio changes.
+  const canvases = [attitude, logmap, magnifierCanvas, history, path];
+  if (typeof ResizeObserver !== "undefined") {
+    const observer = new ResizeObserver(entries => { for (const e of entries) if (e.target.redraw) e.target.redraw(); });
+    for (const c of canvases) observer.observe(c);
+  }
+  const watchRatio = () => {
+    const query = window.matchMedia && window.matchMedia(`(resolution: ${window.devicePixelRatio || 1}dppx)`);
+    if (!query || !query.addEventListener) return;
+    query.addEventListener("change", () => { for (const c of canvases) if (c.redraw) c.redraw(); watchRatio(); },
+                           { once: true });
+  };
+  watchRatio();
 
   function showControls(except) {
     for (const [p, v] of [[lp0Pair, state.lp0], [tensionPair, state.tension]]) {
@@ -645,6 +811,13 @@ function render({ model, el: host }) {
       if (except !== p.slider) p.slider.value = String(Math.log10(v));
     }
     stepSelect.value = String(state.stepDeg);
+  }
+  // a box whose value is not computed (out of range, while typing) is marked, and the notice says why
+  function flag(p, text) {
+    p.box.setAttribute("aria-invalid", text ? "true" : "false");
+    p.box.style.outline = text ? "2px solid #d62728" : "";
+    p.box.style.outlineOffset = text ? "1px" : "";
+    if (text) notice.textContent = text;
   }
 
   // The mission panel follows a pair set elsewhere: h, L_f and m̄ are kept, T₀ and L̇₀ solved from Eq. (7).
@@ -655,17 +828,26 @@ function render({ model, el: host }) {
       dimMessage.innerHTML = `stale: (${LP}, ${TT}) was set elsewhere, and h, ${LF}, m\u0304 are not a mission`;
       return;
     }
-    const omega = Math.sqrt(physics.mu / Math.pow(physics.earthRadius + h, 3));
-    dimBoxes.speed_mps.box.value = show6(state.lp0 * omega * length);
-    dimBoxes.tension_mN.box.value = show6(1e3 * state.tension * mass * length * omega * omega);
+    const [tensionN, speed] = toDimensional(physics, state.lp0, state.tension, h, length, mass);
+    dimBoxes.speed_mps.box.value = show6(speed);
+    dimBoxes.tension_mN.box.value = show6(tensionN * 1e3);
+    root.tetherlibLastMission = { tensionN, speedMps: speed };
     dimMessage.innerHTML = `follows (${LP}, ${TT}) = (${show(state.lp0)}, ${show(state.tension)}): ` +
       `h, ${LF}, m\u0304 kept, T\u2080 and L\u0307\u2080 from Eq. (7)`;
   }
 
+  function drawShownMap(m) {
+    drawAttitudeMap(attitude, m.n, k => shadeOfLength(m.finalLength[k], m.outcome[k] === kernel.FULL,
+                                                      m.outcome[k] === kernel.FAILED), selected);
+  }
+
   function showMap(m, milliseconds) {
     map = m;
+    selected = null;
     ad.textContent = `AD = ${fmt(m.ad, 2)} %`;
     pfd.textContent = `PFD = ${fmt(m.pfd, 2)} %`;
+    const found = referencesNear(model.get("references"), m.lp0, m.tension, referenceTolerance);
+    paper.textContent = referenceText(found, m.lp0, m.tension);
     extremes.textContent = extremesText(m.extremes);
     const options = (m.drag ? `, k\u0303 = ${m.drag}` : "") + (m.gravity === "exact" ? ", exact gravity" : "");
     point.textContent = (m.by === "kernel"
@@ -674,33 +856,29 @@ function render({ model, el: host }) {
       : `computed in this page for (${LP}, ${TT}) = (${show(m.lp0)}, ${show(m.tension)})${options}: ` +
         `${m.n} \u00d7 ${m.n} IPs (${m.trajectories} integrated, the rest by symmetry) in ${milliseconds.toFixed(0)} ms`) +
       (m.failed ? `; ${m.failed} runs failed` : "");
-    drawAttitudeMap(attitude, m.n, k => shadeOfLength(m.finalLength[k], m.outcome[k] === kernel.FULL,
-                                                      m.outcome[k] === kernel.FAILED), null);
+    drawShownMap(m);
     drawLogMap(logmap, logShades, model.get("log_lp0_count"), model.get("log_tension_count"), range, [m.lp0, m.tension]);
+    if (lens) openMagnifier(lens.ci, lens.cj);   // the window stays where it was, on the new map
     root.tetherlibLastMap = { lp0: m.lp0, tension: m.tension, stepDeg: m.stepDeg, n: m.n, by: m.by,
                               finalLength: Array.from(m.finalLength), outcome: Array.from(m.outcome),
                               ad: m.ad, pfd: m.pfd, extremes: m.extremes, milliseconds, drag: m.drag,
-                              rtol: m.rtol, atol: m.atol, initialLength: m.initialLength };
+                              rtol: m.rtol, atol: m.atol, initialLength: m.initialLength,
+                              references: found.map(r => r.label), drawnAt: performance.now() };
     runInfo.textContent = "";
     runFigures.style.display = "none";
     root.dispatchEvent(new CustomEvent("tetherlib-map", { detail: root.tetherlibLastMap }));
   }
 
-  function computeMap() {   // engine "page": integrate here, then hand the map to the model (and a kernel)
+  function computeMap() {   // engine "page": integrate here; the kernel (if any) computes its own read-back
     timer = null;
     if (!byPage()) return;
     const s = settings(), started = performance.now();
     const m = deploymentMap(kernel, state.lp0, state.tension, state.stepDeg, s);
     Object.assign(m, { by: "page", drag: s.drag, gravity: "linear", rtol: s.rtol, atol: s.atol, initialLength: s.initialLength });
-    showMap(m, performance.now() - started);
-    model.set("n_angles", m.n);
-    model.set("final_length_b64", toBase64(m.finalLength));
-    model.set("outcome_b64", toBase64(m.outcome));
-    model.set("current_ad", m.failed ? null : m.ad);
-    model.set("current_pfd", m.failed ? null : m.pfd);
-    model.set("current_extremes", m.extremes);
-    model.set("computed_for", { lp0: m.lp0, tension: m.tension, step_deg: m.stepDeg, engine: "page", drag: s.drag,
-                                gravity: "linear" });
+    const milliseconds = performance.now() - started;
+    showMap(m, milliseconds);
+    model.set("page_map", { lp0: m.lp0, tension: m.tension, step_deg: m.stepDeg, drag: s.drag, by: "page",
+                            ad: m.failed ? null : m.ad, pfd: m.failed ? null : m.pfd, milliseconds });
     model.save_changes();   // in the static page there is no kernel: this only updates the local model
   }
 
@@ -742,14 +920,28 @@ function render({ model, el: host }) {
   for (const p of [lp0Pair, tensionPair]) {
     p.slider.addEventListener("input", () => {
       notice.textContent = "";
+      flag(p, "");
       request({ [p.name]: inRange(p, sliderValue(parseFloat(p.slider.value)), "") }, p.slider, "controls");
     });
-    p.box.addEventListener("input", () => {   // while typing: only values in range recompute, the box is left alone
+    // While typing: a value in range is computed at once (the box is left alone); one outside is flagged
+    // at once, and computed at the nearest end only when the value is entered (Enter, or leaving the box).
+    p.box.addEventListener("input", () => {
       const v = parseFloat(p.box.value);
-      if (Number.isFinite(v) && v >= p.lo && v <= p.hi) { notice.textContent = ""; request({ [p.name]: v }, p.box, "controls"); }
+      if (Number.isFinite(v) && v >= p.lo && v <= p.hi) {
+        notice.textContent = "";
+        flag(p, "");
+        request({ [p.name]: v }, p.box, "controls");
+      } else if (Number.isFinite(v)) {
+        const end = v < p.lo ? p.lo : p.hi;
+        flag(p, `${p.label} = ${show6(v)} lies outside [${p.lo}, ${p.hi}]: not computed; the map still shows ` +
+                `${p.label} = ${show(state[p.name])} (Enter computes the nearest end, ${p.label} = ${end}).`);
+      } else if (p.box.value.trim() !== "" || p.box.validity.badInput) {
+        flag(p, `${p.label} must be a number in [${p.lo}, ${p.hi}]; the map still shows ${p.label} = ${show(state[p.name])}.`);
+      }
     });
     p.box.addEventListener("change", () => {
       const v = parseFloat(p.box.value);
+      flag(p, "");
       if (v === state[p.name]) return;   // e.g. the blur after a clamped value was shown: nothing new, keep the notice
       if (!Number.isFinite(v)) { notice.textContent = `${p.label} must be a number in [${p.lo}, ${p.hi}]; kept ${show(state[p.name])}.`; }
       else if (v >= p.lo && v <= p.hi) notice.textContent = "";
@@ -782,6 +974,7 @@ function render({ model, el: host }) {
       if (value === state[key] || !Number.isFinite(value)) return;
       if (key === "stepDeg") addStep(value);
       notice.textContent = "";
+      for (const p of [lp0Pair, tensionPair]) flag(p, "");
       request({ [key]: value }, null, "python");
     });
   }
@@ -789,17 +982,19 @@ function render({ model, el: host }) {
   for (const trait of ["engine", "drag", "rtol", "atol", "initial_length", "max_steps"]) model.on("change:" + trait, recompute);
   model.on("change:step_choices", () => { for (const value of model.get("step_choices")) addStep(value); });
   model.on("change:computed_for", showKernelMap);
+  model.on("change:references", () => {
+    if (map) paper.textContent = referenceText(referencesNear(model.get("references"), map.lp0, map.tension,
+                                                             referenceTolerance), map.lp0, map.tension);
+  });
 
-  attitude.addEventListener("click", event => {
-    if (!map || map.gravity === "exact") return;   // the page integrates linear gravity only
-    const rect = attitude.getBoundingClientRect(), sx = attitude.width / rect.width, sy = attitude.height / rect.height;
-    const f = axesFrame(null, attitude.width, attitude.height);
-    const u = ((event.clientX - rect.left) * sx - f.x) / f.w, v = ((event.clientY - rect.top) * sy - f.y) / f.h;
-    if (u < 0 || u >= 1 || v < 0 || v >= 1) return;
-    const n = map.n, j = Math.floor(u * n), i = n - 1 - Math.floor(v * n), m = map;
+  // One IP's trajectory: its run, its cell marked on the map (and in the magnifier).
+  function showTrajectory(i, j) {
+    const m = map;
     const run = trajectory(kernel, m.lp0, m.tension, m.angles[i], m.angles[j], settings());
-    drawAttitudeMap(attitude, n, k => shadeOfLength(m.finalLength[k], m.outcome[k] === kernel.FULL,
-                                                    m.outcome[k] === kernel.FAILED), [i, j]);
+    selected = [i, j];
+    drawShownMap(m);
+    if (lens) drawMagnifier(magnifierCanvas, m, lens, k => shadeOfLength(m.finalLength[k], m.outcome[k] === kernel.FULL,
+                                                                       m.outcome[k] === kernel.FAILED), selected);
     const ending = run.outcome === kernel.FULL ? "full deployment (L\u0303 = 1)"
       : run.outcome === kernel.STOPPED ? `stopped (L\u0303\u2032 = 0) at L\u0303 = ${fmt(run.finalLength, 4)}` : "failed";
     runInfo.textContent = `IP (\u03b8\u2080, \u03c6\u2080) = (${run.pitch0Deg}\u00b0, ${run.roll0Deg}\u00b0): ${ending} at ` +
@@ -810,6 +1005,55 @@ function render({ model, el: host }) {
     root.tetherlibLastTrajectory = { pitchDeg: run.pitch0Deg, rollDeg: run.roll0Deg, finalLength: run.finalLength,
                                      outcome: run.outcome, steps: run.steps, finalTime: run.finalTime,
                                      samples: run.time.length };
+  }
+
+  // The magnifier (a tap on a touch screen, or cells under 4 px): the IPs around (ci, cj), ≥ 28 px a cell.
+  const MIN_CELL = 28;
+  function openMagnifier(ci, cj) {
+    const m = map, n = m.n, room = attitudeBox.getBoundingClientRect().width || attitude.logical.width;
+    let k = Math.floor((room - MAG.left - MAG.right) / MIN_CELL);
+    k = Math.max(1, Math.min(n, k - (k % 2 === 0 ? 1 : 0)));
+    const cell = Math.floor((room - MAG.left - MAG.right) / k);
+    const clamp = (c) => Math.max(0, Math.min(n - k, c - (k - 1) / 2));
+    lens = { ci, cj, i0: clamp(ci), j0: clamp(cj), k, cell };
+    const size = magnifierSize(k, cell);
+    magnifierCanvas.logical = size;
+    magnifierCanvas.style.width = `${size.width}px`;
+    magnifierCanvas.style.height = `${size.height}px`;
+    magnifier.hidden = false;
+    const a = m.angles;
+    magnifierInfo.innerHTML = `\u03b8\u2080 ${a[lens.i0]}\u00b0 to ${a[lens.i0 + k - 1]}\u00b0, ` +
+      `\u03c6\u2080 ${a[lens.j0]}\u00b0 to ${a[lens.j0 + k - 1]}\u00b0 (final length, % of ${LF}): tap an IP for its trajectory`;
+    drawMagnifier(magnifierCanvas, m, lens, k2 => shadeOfLength(m.finalLength[k2], m.outcome[k2] === kernel.FULL,
+                                                               m.outcome[k2] === kernel.FAILED), selected);
+    root.tetherlibMagnifier = { i0: lens.i0, j0: lens.j0, k, cell, left: MAG.left, top: MAG.top };
+  }
+  function closeMagnifier() {
+    lens = null;
+    magnifier.hidden = true;
+    root.tetherlibMagnifier = null;
+  }
+  magnifierClose.addEventListener("click", closeMagnifier);
+
+  const rememberPointer = event => { pointerType = event.pointerType || "mouse"; };
+  attitude.addEventListener("pointerdown", rememberPointer);
+  magnifierCanvas.addEventListener("pointerdown", rememberPointer);
+  attitude.addEventListener("click", event => {
+    if (!map || map.gravity === "exact") return;   // the page integrates linear gravity only
+    const f = axesFrame(attitude.logical.width, attitude.logical.height), [x, y] = pointerAt(attitude, event);
+    const u = (x - f.x) / f.w, v = (y - f.y) / f.h;
+    if (u < 0 || u >= 1 || v < 0 || v >= 1) return;
+    const n = map.n, j = Math.floor(u * n), i = n - 1 - Math.floor(v * n);
+    const cellPx = attitude.getBoundingClientRect().width * (f.w / attitude.logical.width) / n;
+    if (pointerType === "touch" || pointerType === "pen" || cellPx < 4) openMagnifier(i, j);
+    else showTrajectory(i, j);
+  });
+  magnifierCanvas.addEventListener("click", event => {
+    if (!lens || !map || map.gravity === "exact") return;
+    const [x, y] = pointerAt(magnifierCanvas, event);
+    const c = Math.floor((x - MAG.left) / lens.cell), r = Math.floor((y - MAG.top) / lens.cell);
+    if (c < 0 || c >= lens.k || r < 0 || r >= lens.k) return;
+    showTrajectory(lens.i0 + lens.k - 1 - r, lens.j0 + c);
   });
   showControls(null);
   followMission();

@@ -130,7 +130,8 @@ def copy_assets():
     (STATIC / "html-manager" / "dist").mkdir(parents=True)
     (STATIC / "anywidget").mkdir(parents=True)
     shutil.copy(NODE / "requirejs" / "require.js", STATIC / "require.js")
-    shutil.copy(ROOT / "book" / "js" / "require-config.js", STATIC / "require-config.js")
+    for script in ("require-config.js", "widgets-preload.js"):
+        shutil.copy(ROOT / "book" / "js" / script, STATIC / script)
     manager = NODE / "@jupyter-widgets" / "html-manager" / "dist"
     for path in manager.iterdir():
         if path.name == "embed-amd.js" or path.suffix in {".woff", ".woff2", ".ttf", ".eot", ".svg"}:
