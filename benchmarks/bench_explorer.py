@@ -1,27 +1,48 @@
-"""Speed of the book explorer's in-page integrator: one 37 × 37 map in headless Chromium (prints figures).
+"""The book's explorer, timed in headless Chromium and in a kernel (prints figures).
 
-    .venv/bin/python benchmarks/bench_explorer.py [--repeats 30]
+    .venv/bin/python benchmarks/bench_explorer.py [--repeats 30] [--loads 9] [--parts maps,page,run-all]
 
-Loads ``tetherlib/explorer.js`` (the widget's ES module) into a blank page of Debian's
-``/usr/bin/chromium`` through playwright, with the method's constants from
-:func:`tetherlib.core.stepper.method_constants`, and times ``deploymentMap`` with the page's
-``performance.now`` for a few pairs: at the explorer's tolerances (the library defaults, rtol 1e-8,
-atol 1e-10) and at the speed table's rtol 1e-6 / atol 1e-9, and one 181 × 181 map (1° step).
-After warm-up runs, it prints the
-median and the fastest of ``--repeats`` maps, the mean accepted steps per trajectory, and the median
-time of counting the worst and best IP's ties (``mapExtremes``, part of each map).
-Asserts nothing.  The figures are added to ``benchmarks/RESULTS.md`` (``--no-record``: not).
+Three parts (``--parts``, default all):
+
+* ``maps``: the in-page integrator.  Loads ``tetherlib/explorer.js`` (the widget's ES module) into a blank
+  page of Debian's ``/usr/bin/chromium`` through playwright, with the method's constants from
+  :func:`tetherlib.core.stepper.method_constants`, and times ``deploymentMap`` with the page's
+  ``performance.now`` for a few pairs: at the explorer's tolerances (the library defaults, rtol 1e-8,
+  atol 1e-10) and at the speed table's rtol 1e-6 / atol 1e-9, and one 181 × 181 map (1° step).  After
+  warm-up runs, it prints the median and the fastest of ``--repeats`` maps, the mean accepted steps per
+  trajectory, and the median time of counting the worst and best IP's ties (``mapExtremes``, part of each map).
+* ``page``: the built book's explorer page (``_build/html``, served on 127.0.0.1), opened ``--loads`` times,
+  each in a fresh browser context (an empty cache), left alone: the first contentful paint (the page's
+  text), the page's ``load`` event and when the explorer has drawn its first map (``tetherlibLastMap.drawnAt``),
+  all from the start of the navigation, and the first map's delay after ``load``.  Medians and ranges.
+* ``run-all``: the chapter's first *Run All* on a fresh clone: a ``git clone`` of this checkout's HEAD, its
+  bytecode compiled (as ``make lab`` does), then ``book/05_explorer.ipynb`` run by papermill in a fresh
+  kernel of this venv importing ``tetherlib`` and ``studies`` from the clone (so numba's cache is empty)
+  with an empty sweep cache: the cells' time (what a reader waits for after *Run All*, the kernel started),
+  the slowest cell, and papermill's whole run (the kernel's start included) in wall and CPU seconds.
+
+Asserts nothing.  The figures are added to ``benchmarks/RESULTS.md`` (``--no-record``: not), with the
+machine's load average: the page and run-all figures are a shared machine's unless it was quiet.
 """
 
 import argparse
+import json
 import os
 import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
 
 from tetherlib.core.constants import INITIAL_LENGTH
 from tetherlib.core.stepper import method_constants
 from tetherlib.maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL
 from tetherlib.explorer import ESM
 
+ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run"]
@@ -59,11 +80,119 @@ TIMING = """async ([source, method, settings, pairs, repeats, stepDeg]) => {
 }"""
 
 
+PAGE_TIMING = """() => new Promise(resolve => {
+  const poll = () => {
+    const root = document.querySelector('.tetherlib-explorer'), nav = performance.getEntriesByType('navigation')[0];
+    if (root && root.tetherlibLastMap && nav && nav.loadEventStart > 0) {
+      const paint = performance.getEntriesByType('paint').find(e => e.name === 'first-contentful-paint');
+      resolve({ fcp: paint ? paint.startTime : null, dcl: nav.domContentLoadedEventStart, load: nav.loadEventStart,
+                drawn: root.tetherlibLastMap.drawnAt, n: root.tetherlibLastMap.n });
+    } else setTimeout(poll, 20);
+  };
+  poll();
+})"""
+
+
+def time_maps(page, repeats, figures):
+    """The ``maps`` part: one map's time in the page, for each pair and setting."""
+    browser_name = "Chromium"
+    runs = [(5.0, DEFAULT_RTOL, DEFAULT_ATOL, PAIRS, repeats), (5.0, 1e-6, 1e-9, PAIRS, repeats),
+            (1.0, DEFAULT_RTOL, DEFAULT_ATOL, PAIRS[1:2], 5)]
+    for step_deg, rtol, atol, pairs, count in runs:
+        settings = {"rtol": rtol, "atol": atol, "initialLength": INITIAL_LENGTH, "maxSteps": DEFAULT_MAX_STEPS,
+                    "drag": 0.0}
+        result = page.evaluate(TIMING, [ESM.read_text(), method_constants(), settings, pairs, count, step_deg])
+        n = 2 * round(90 / step_deg) + 1
+        browser_name = result["userAgent"].split(")")[-1].strip().split(" ")[0] or "Chromium"
+        print(f"\none {n} x {n} map (IP step {step_deg:g} deg) in {browser_name}, "
+              f"rtol {rtol:g} / atol {atol:g} (median / fastest of {count}):")
+        for row in result["rows"]:
+            print(f"  (L'0, T0) = ({row['lp0']:g}, {row['tension']:g}): {row['median']:6.1f} ms / "
+                  f"{row['fastest']:5.1f} ms   ({row['trajectories']} trajectories, "
+                  f"{row['steps']:.1f} steps each, AD {row['ad']:.2f} %; ties counted in {row['ties']:.2f} ms)")
+            figures[f"{n} x {n} map, rtol {rtol:g}, ({row['lp0']:g}, {row['tension']:g}), median / fastest"] = (
+                f"{row['median']:.1f} / {row['fastest']:.1f} ms")
+    return browser_name
+
+
+def spread(values, unit="ms", digits=0):
+    """``median (fastest–slowest) unit`` of ``values``."""
+    return (f"{statistics.median(values):.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f}) {unit}")
+
+
+def time_page(browser, loads, figures, html=ROOT / "_build" / "html"):
+    """The ``page`` part: the explorer page opened ``loads`` times, each in a fresh context."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from conftest import serve_directory   # tests/conftest.py: the browser tests' server
+
+    if not (html / "book" / "05_explorer.html").exists():
+        print(f"\npage: no built book in {html} (make book, or tools/build_book.py --fast): skipped")
+        return
+    rows = []
+    with serve_directory(html) as url:
+        for _ in range(loads):
+            context = browser.new_context(viewport={"width": 1280, "height": 900})
+            page = context.new_page()
+            page.goto(url + "book/05_explorer.html", wait_until="commit")
+            rows.append(page.evaluate(PAGE_TIMING))
+            context.close()
+    after = [r["drawn"] - r["load"] for r in rows]
+    print(f"\nthe explorer page opened {loads} times (fresh contexts; a {rows[0]['n']} x {rows[0]['n']} first map), "
+          "ms from the start of the navigation, median (fastest-slowest):")
+    for name, key in (("first contentful paint (the text)", "fcp"), ("DOMContentLoaded", "dcl"),
+                      ("load event", "load"), ("first map drawn", "drawn")):
+        values = [r[key] for r in rows if r[key] is not None]
+        print(f"  {name:36s} {spread(values)}")
+        figures[f"explorer page: {name}, from navigation"] = spread(values)
+    print(f"  {'first map drawn after the load event':36s} {spread(after)}")
+    figures["explorer page: first map drawn after the load event"] = spread(after)
+
+
+def time_run_all(figures):
+    """The ``run-all`` part: chapter 05 run whole on a fresh clone of HEAD (empty numba and sweep caches)."""
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    with tempfile.TemporaryDirectory(prefix="tetherlib-run-all-") as folder:
+        clone = Path(folder) / "clone"
+        subprocess.run(["git", "clone", "--quiet", "--no-local", str(ROOT), str(clone)], check=True)
+        subprocess.run([sys.executable, "-m", "compileall", "-q", "tetherlib", "book/studies"], cwd=clone, check=True,
+                       stdout=subprocess.DEVNULL)
+        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "TETHERLIB_PROGRESS", "TQDM_DISABLE")}
+        env.update(PYTHONPATH=os.pathsep.join([str(clone), str(clone / "book")]),
+                   TETHERLIB_CACHE_DIR=str(Path(folder) / "sweep-cache"),
+                   PATH=os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")]))
+        out = Path(folder) / "out.ipynb"
+        started, children = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run([str(Path(sys.executable).with_name("papermill")), "-k", "python3", "--cwd", str(clone / "book"),
+                        str(clone / "book" / "05_explorer.ipynb"), str(out), "--no-progress-bar"], env=env, check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        wall = time.perf_counter() - started
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)   # papermill and its kernel, both waited for
+        cpu = usage.ru_utime + usage.ru_stime - children.ru_utime - children.ru_stime
+        cells = [c for c in json.loads(out.read_text())["cells"] if c["cell_type"] == "code"]
+        durations = [c["metadata"]["papermill"]["duration"] or 0.0 for c in cells]
+        run_all = sum(durations)
+        slowest = max(range(len(cells)), key=lambda i: durations[i])
+        first_line = "".join(cells[slowest]["source"]).splitlines()[0]
+        print(f"\nfirst Run All of book/05_explorer.ipynb on a fresh clone of {head} (empty numba and sweep caches):")
+        print(f"  the cells: {run_all:.1f} s; the slowest, {durations[slowest]:.1f} s: {first_line!r}")
+        print(f"  papermill's whole run (kernel start included): {wall:.1f} s, {cpu:.1f} s of CPU (papermill and the kernel;"
+              " less disturbed by other jobs than the wall time)")
+        figures["first Run All of 05_explorer on a fresh clone (cells)"] = f"{run_all:.1f} s"
+        figures["its slowest cell"] = f"{durations[slowest]:.1f} s ({first_line})"
+        figures["papermill's whole run, kernel start included"] = f"{wall:.1f} s wall, {cpu:.1f} s CPU"
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=30, help="timed maps per pair (default 30)")
+    parser.add_argument("--loads", type=int, default=9, help="times the explorer page is opened (default 9)")
+    parser.add_argument("--parts", default="maps,page,run-all", help="which parts (default: maps,page,run-all)")
     parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args(argv)
+    parts = {part.strip() for part in args.parts.split(",") if part.strip()}
+    unknown = parts - {"maps", "page", "run-all"}
+    if unknown:
+        parser.error(f"unknown parts: {', '.join(sorted(unknown))}")
     figures, browser_name = {}, "Chromium"
     from playwright.sync_api import sync_playwright
 
@@ -71,29 +200,22 @@ def main(argv=None):
           f"{os.getloadavg()[0]:.1f}")
     with sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page()
-        page.goto("about:blank")
-        runs = [(5.0, DEFAULT_RTOL, DEFAULT_ATOL, PAIRS, args.repeats), (5.0, 1e-6, 1e-9, PAIRS, args.repeats),
-                (1.0, DEFAULT_RTOL, DEFAULT_ATOL, PAIRS[1:2], 5)]
-        for step_deg, rtol, atol, pairs, repeats in runs:
-            settings = {"rtol": rtol, "atol": atol, "initialLength": INITIAL_LENGTH, "maxSteps": DEFAULT_MAX_STEPS,
-                        "drag": 0.0}
-            result = page.evaluate(TIMING, [ESM.read_text(), method_constants(), settings, pairs, repeats, step_deg])
-            n = 2 * round(90 / step_deg) + 1
-            browser_name = result["userAgent"].split(")")[-1].strip().split(" ")[0] or "Chromium"
-            print(f"\none {n} x {n} map (IP step {step_deg:g} deg) in {browser_name}, "
-                  f"rtol {rtol:g} / atol {atol:g} (median / fastest of {repeats}):")
-            for row in result["rows"]:
-                print(f"  (L'0, T0) = ({row['lp0']:g}, {row['tension']:g}): {row['median']:6.1f} ms / "
-                      f"{row['fastest']:5.1f} ms   ({row['trajectories']} trajectories, "
-                      f"{row['steps']:.1f} steps each, AD {row['ad']:.2f} %; ties counted in {row['ties']:.2f} ms)")
-                figures[f"{n} x {n} map, rtol {rtol:g}, ({row['lp0']:g}, {row['tension']:g}), median / fastest"] = (
-                    f"{row['median']:.1f} / {row['fastest']:.1f} ms")
+        if "maps" in parts:
+            page = browser.new_page()
+            page.goto("about:blank")
+            browser_name = time_maps(page, args.repeats, figures)
+            page.close()
+        if "page" in parts:
+            time_page(browser, args.loads, figures)
         browser.close()
-    if not args.no_record:
+    if "run-all" in parts:
+        time_run_all(figures)
+    print(f"load average at the end: {os.getloadavg()[0]:.1f}")
+    if not args.no_record and figures:
         from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
 
-        record("bench_explorer", figures, f"{browser_name}, one thread, performance.now; {args.repeats} maps per pair")
+        record("bench_explorer", figures, f"{browser_name}, one thread, performance.now; {args.repeats} maps per "
+                                          f"pair; the page opened {args.loads} times; parts: {', '.join(sorted(parts))}")
     return 0
 
 

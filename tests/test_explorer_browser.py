@@ -4,15 +4,20 @@ Uses the built book like ``tests/test_browser.py`` (whose fixtures it imports): 
 it, or reuses ``_build/html`` with ``TETHERLIB_REUSE_BOOK=1``. The page's integration settings
 (tolerances, IP step) are read from the page itself, so the check holds whatever parameters the
 chapter was built with.
+
+The page's maps are the library's to the bit (final lengths, hence AD, summed in NumPy's order): Chromium's
+V8 computes ``Math.pow``, ``Math.sin`` and ``Math.cos`` as glibc does, where Node's older V8 (``tests/test_explorer.py``)
+differs in the last bits.
 """
 
 import base64
 import contextlib
+import json
 import math
 
 import numpy as np
 import pytest
-from test_browser import SHOTS, open_page
+from test_browser import SHOTS, Recorder, open_page
 from test_explorer import PAIRS
 
 import tetherlib
@@ -64,9 +69,9 @@ def library_map(shown):
 def assert_same_map(shown, expected):
     final = np.array([math.nan if v is None else v for v in shown["finalLength"]]).reshape(expected.final_length.shape)
     difference = float(np.max(np.abs(final - expected.final_length)))
-    assert difference <= 1e-9, f"page and library differ by {difference:.2e} at {shown['lp0']}, {shown['tension']}"
+    assert difference == 0.0, f"page and library differ by {difference:.2e} at {shown['lp0']}, {shown['tension']}"
     np.testing.assert_array_equal(np.array(shown["outcome"]).reshape(expected.outcome.shape), expected.outcome)
-    assert shown["ad"] == pytest.approx(expected.average_deployment, abs=0.01)
+    assert shown["ad"] == expected.average_deployment, "the page's AD is the library's to the bit"
     assert shown["pfd"] == expected.full_deployment
     return difference
 
@@ -202,8 +207,8 @@ def test_usable_at_390_px(browser, site):
         assert_same_map(shown, library_map(shown))
 
 
-REPORTED = """() => ({ ad: model.get('current_ad'), pfd: model.get('current_pfd'), n: model.get('n_angles'),
-    b64: model.get('final_length_b64'), extremes: model.get('current_extremes'), pair: model.get('computed_for') })"""
+REPORTED = """() => ({ drawn: model.get('page_map'), ad: model.get('current_ad'), pair: model.get('computed_for'),
+    b64: model.get('final_length_b64') })"""
 KERNEL_SENDS = """([b64, outcome, extremes]) => {
     model.set('engine', 'kernel'); model.set('n_angles', 37); model.set('final_length_b64', b64);
     model.set('outcome_b64', outcome); model.set('current_ad', 12.5); model.set('current_pfd', 0);
@@ -249,18 +254,18 @@ def test_the_widget_speaks_to_a_kernel(browser):
         page.locator("input[type=number]").nth(1).fill("0.55")
         wait_for_pair(page, 6.66, 0.55)
         assert page.evaluate("() => saved.at(-1)") == [6.66, 0.55, 5.0]
-        # what the kernel reads back: AD, PFD, the map, the extremes, the pair they belong to
+        # what the page tells the kernel it drew (page_map: AD to the bit); the read-back traits are the
+        # kernel's own (it computes each pair it receives), so the page leaves them as they were
         reported = page.evaluate(REPORTED)
         expected = tetherlib.deployment_map(6.66, 0.55)
-        assert reported["pair"] == {"lp0": 6.66, "tension": 0.55, "step_deg": 5.0, "engine": "page", "drag": 0.0,
-                                    "gravity": "linear"}
-        assert reported["ad"] == pytest.approx(expected.average_deployment, abs=1e-9)
-        assert reported["pfd"] == expected.full_deployment
-        final = np.frombuffer(base64.b64decode(reported["b64"]), dtype="<f8").reshape(reported["n"], reported["n"])
-        np.testing.assert_allclose(final, expected.final_length, rtol=0, atol=1e-9)
+        drawn = reported["drawn"]
+        assert {k: drawn[k] for k in ("lp0", "tension", "step_deg", "drag", "by")} == {
+            "lp0": 6.66, "tension": 0.55, "step_deg": 5.0, "drag": 0.0, "by": "page"}
+        assert drawn["ad"] == expected.average_deployment and drawn["pfd"] == expected.full_deployment
+        assert (reported["ad"], reported["pair"], reported["b64"]) == (state["current_ad"], state["computed_for"], "")
         # the kernel computes (engine "kernel"): the page draws the traits it is sent
-        outcome = base64.b64encode(expected.outcome.astype(np.int8).tobytes()).decode()
-        page.evaluate(KERNEL_SENDS, [reported["b64"], outcome, reported["extremes"]])
+        sent = explorer_module.explore(6.66, 0.55, engine="kernel", log_points=4)
+        page.evaluate(KERNEL_SENDS, [sent.final_length_b64, sent.outcome_b64, sent.current_extremes])
         assert page.locator(".tl-ad").text_content() == "AD = 12.50 %"
         assert "computed by the kernel" in page.locator(".tl-point").text_content()
         assert errors == []
@@ -285,3 +290,175 @@ def test_clamping_is_said_and_the_title_is_plain_text(browser, site):
         box.dispatch_event("change")
         wait_for_pair(page, 3.3, shown["tension"])
         assert view.locator(".tl-notice").text_content() == ""
+
+
+def page_settings(page):
+    """The explorer's starting traits as the page holds them (its saved widget state)."""
+    text = page.locator("script[type='application/vnd.jupyter.widget-state+json']").first.text_content()
+    (model,) = [m["state"] for m in json.loads(text)["state"].values() if m["model_name"] == "AnyModel"]
+    return model
+
+
+DRAWN = """([frame, n, shades]) => {
+  const c = document.querySelector('.tetherlib-explorer .tl-attitude-map');
+  if (!c || !c.logical) return false;
+  const ctx = c.getContext('2d'), sx = c.width / c.logical.width, sy = c.height / c.logical.height;
+  const w = frame.width - frame.left - frame.right, h = frame.height - frame.top - frame.bottom;
+  for (let i = 0; i < n; i++) for (let j = 0; j < n; j++) {
+    const x = Math.floor((frame.left + (j + 0.5) * w / n) * sx), y = Math.floor((frame.top + (n - 1 - i + 0.5) * h / n) * sy);
+    const [r, g, b] = ctx.getImageData(x, y, 1, 1).data, want = shades[i * n + j];
+    const rgb = want < 0 ? [214, 39, 40] : [51 * want, 51 * want, 51 * want];
+    if (r !== rgb[0] || g !== rgb[1] || b !== rgb[2]) return false;
+  }
+  return true;
+}"""
+
+
+def test_the_page_draws_its_first_map_by_itself(browser, site):
+    """Opened and left alone, the page draws the library's map of its starting pair: every cell of the attitude map
+    has its shade (read from the canvas's pixels). How soon is benchmarks/bench_explorer.py's to report."""
+    from tetherlib.plotting import deployment_shade
+
+    context, page, recorder = open_page(browser, site + PAGE)
+    try:
+        model = page_settings(page)
+        expected = tetherlib.deployment_map(model["lp0"], model["tension"], model["step_deg"], model["rtol"],
+                                            model["atol"])
+        shades = np.where(expected.outcome == tetherlib.FAILED, -1,
+                          deployment_shade(100.0 * expected.final_length, expected.outcome == tetherlib.FULL))
+        page.wait_for_function(DRAWN, arg=[FRAME, expected.pitch_deg.size, shades.ravel().tolist()], timeout=30000)
+        timing = page.evaluate("""() => ({ drawn: document.querySelector('.tetherlib-explorer').tetherlibLastMap.drawnAt,
+                                           load: performance.getEntriesByType('navigation')[0].loadEventStart })""")
+        print(f"\nfirst map drawn {timing['drawn'] - timing['load']:.0f} ms after the load event (not a limit here)")
+        recorder.assert_clean()
+    finally:
+        context.close()
+
+
+def test_the_paper_s_value_stands_beside_the_page_s(browser, site):
+    """At a Table 1 pair the readout shows the paper's printed AD and PFD (the book's references), elsewhere nothing."""
+    from studies import explorer_references
+
+    references = explorer_references.table_1_references()
+    with explorer(browser, site) as (page, view):
+        paper = view.locator(".tl-paper")
+        assert paper.text_content() == "printed in the paper's Table 1, row 3 (Fig. 5): AD 76.98 %, PFD 16.58 %"
+        assert last_map(page)["references"] == ["the paper's Table 1, row 3 (Fig. 5)"]
+        boxes = view.locator("input[type=number]")
+        row_1 = references[0]
+        boxes.nth(1).fill(repr(row_1["tension"]))
+        boxes.nth(1).press("Enter")
+        wait_for_pair(page, row_1["lp0"], row_1["tension"])
+        assert paper.text_content() == "printed in the paper's Table 1, row 1 (Fig. 3): AD 43.32 %, PFD 0 %"
+        boxes.nth(0).fill("2.02")
+        boxes.nth(1).fill("2.87")
+        wait_for_pair(page, 2.02, 2.87)
+        assert paper.text_content() == ""
+
+
+def test_an_out_of_range_value_is_flagged_as_it_is_typed(browser, site):
+    with explorer(browser, site) as (page, view):
+        box = view.locator(".tl-number-lp0")
+        box.fill("")
+        box.press_sequentially("50")   # "5" is in range (computed at once), "50" is not
+        wait_for_pair(page, 5.0, last_map(page)["tension"])
+        page.wait_for_timeout(300)
+        assert last_map(page)["lp0"] == 5.0, "an out-of-range value typed is not computed"
+        assert view.locator(".tl-notice").text_content() == (
+            "L̃′₀ = 50 lies outside [0.2, 22]: not computed; the map still shows L̃′₀ = 5 "
+            "(Enter computes the nearest end, L̃′₀ = 22).")
+        assert box.get_attribute("aria-invalid") == "true" and box.input_value() == "50"
+        box.press("Enter")
+        wait_for_pair(page, 22.0, last_map(page)["tension"])
+        assert box.get_attribute("aria-invalid") == "false"
+        assert view.locator(".tl-notice").text_content() == "typed L̃′₀ = 50 lies outside [0.2, 22]: clamped to L̃′₀ = 22."
+
+
+def test_the_mission_panel_converts_as_the_library(browser, site):
+    """Every Table 1 row typed into the panel gives the book's pair to the bit (Eq. 7 with the book's constants),
+    and the opening pair (row 3) converts back to row 3's 100 mN and 5 m/s."""
+    from studies.paper import TABLE_1
+
+    with explorer(browser, site) as (page, view):
+        view.locator(".tl-dimensional summary").click()
+        assert view.locator(".tl-dim-tension_mN").input_value() == "100"
+        assert view.locator(".tl-dim-speed_mps").input_value() == "5"
+        constants_text = view.locator(".tl-dim-constants").text_content()
+        assert "μ = g Re² = 3.98653 × 1014 m³/s² (g = 9.8 m/s², Re = 6378 km)" in constants_text
+        for row in TABLE_1:
+            values = {"altitude_km": row.altitude_m / 1e3, "length_km": row.length_m / 1e3,
+                      "tension_mN": row.tension_N * 1e3, "mass_kg": row.mass_kg, "speed_mps": row.speed_mps}
+            for name, value in values.items():
+                view.locator(f".tl-dim-{name}").fill(repr(value))
+            pair = page.evaluate("s => document.querySelector(s).tetherlibLastDimensional", ROOT_SELECTOR)
+            assert (pair["lp0"], pair["tension"]) == row.nondimensional, row.label
+        boxes = view.locator("input[type=number]")
+        boxes.nth(0).fill("2.02")
+        boxes.nth(1).fill("2.87")
+        wait_for_pair(page, 2.02, 2.87)
+        back = page.evaluate("s => document.querySelector(s).tetherlibLastMission", ROOT_SELECTOR)
+        row = TABLE_1[-1]
+        assert (back["tensionN"], back["speedMps"]) == tetherlib.to_dimensional(2.02, 2.87, row.altitude_m,
+                                                                                row.length_m, row.mass_kg)
+
+
+@contextlib.contextmanager
+def phone(browser, site):
+    """The explorer page on a 390 px phone with a touch screen and a 3× pixel ratio: (page, root locator)."""
+    context = browser.new_context(viewport={"width": 390, "height": 844}, device_scale_factor=3, is_mobile=True,
+                                  has_touch=True)
+    page = context.new_page()
+    recorder = Recorder(context, page)
+    try:
+        page.goto(site + PAGE, wait_until="load")
+        page.wait_for_function("s => document.querySelector(s) && document.querySelector(s).tetherlibLastMap",
+                               arg=ROOT_SELECTOR, timeout=30000)
+        yield page, page.locator(ROOT_SELECTOR).first
+        recorder.assert_clean()
+    finally:
+        context.close()
+
+
+def test_on_a_phone_the_canvases_are_sharp_and_a_tap_magnifies(browser, site):
+    """At 390 px and 3 device pixels a CSS pixel: every canvas is drawn at the pixels it is shown with, and a tap
+    on the map opens the magnifier, whose cells are at least 24 px; a tap on one of them runs that IP."""
+    with phone(browser, site) as (page, view):
+        canvas = view.locator(".tl-attitude-map")
+        canvas.scroll_into_view_if_needed()
+        page.wait_for_timeout(300)   # the resize observer's redraw at the shown size
+        sizes = page.evaluate("""s => [...document.querySelector(s).querySelectorAll('canvas')]
+            .filter(c => c.getClientRects().length)
+            .map(c => [c.className, c.width, c.height, c.getBoundingClientRect().width, c.getBoundingClientRect().height])""",
+                              ROOT_SELECTOR)
+        assert sizes
+        for name, width, height, shown_w, shown_h in sizes:
+            assert abs(width - 3 * shown_w) <= 1.5 and abs(height - 3 * shown_h) <= 1.5, (name, width, shown_w)
+        shown = last_map(page)
+        n = shown["n"]
+        rect = canvas.bounding_box()
+        plot_w = FRAME["width"] - FRAME["left"] - FRAME["right"]
+        plot_h = FRAME["height"] - FRAME["top"] - FRAME["bottom"]
+        i, j = n - 1 - n // 6, n // 4
+        canvas.tap(position={"x": (FRAME["left"] + (j + 0.5) / n * plot_w) * rect["width"] / FRAME["width"],
+                             "y": (FRAME["top"] + (n - 1 - i + 0.5) / n * plot_h) * rect["height"] / FRAME["height"]})
+        lens = page.evaluate("s => document.querySelector(s).tetherlibMagnifier", ROOT_SELECTOR)
+        magnifier = view.locator(".tl-magnifier-map")
+        assert magnifier.is_visible() and lens["cell"] >= 24
+        box = magnifier.bounding_box()
+        assert box["x"] + box["width"] <= 390 and abs(box["width"] - (lens["left"] + lens["k"] * lens["cell"] + 4)) < 1
+        assert lens["i0"] <= i < lens["i0"] + lens["k"] and lens["j0"] <= j < lens["j0"] + lens["k"]
+        angles = np.linspace(-90, 90, n)
+        r, c = lens["k"] - 1 - (i - lens["i0"]), j - lens["j0"]
+        magnifier.tap(position={"x": lens["left"] + (c + 0.5) * lens["cell"], "y": lens["top"] + (r + 0.5) * lens["cell"]})
+        run = page.evaluate("s => document.querySelector(s).tetherlibLastTrajectory", ROOT_SELECTOR)
+        assert (run["pitchDeg"], run["rollDeg"]) == (angles[i], angles[j])
+        expected = tetherlib.trajectory(shown["lp0"], shown["tension"], angles[i], angles[j], shown["rtol"], shown["atol"])
+        assert run["steps"] == expected.steps and run["finalLength"] == expected.final_length
+        overflow = page.evaluate("""s => [...document.querySelector(s).querySelectorAll('*')]
+            .filter(e => e.getClientRects().length && e.getBoundingClientRect().right > window.innerWidth + 0.5)
+            .map(e => e.className || e.tagName)""", ROOT_SELECTOR)
+        assert overflow == []
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        view.screenshot(path=str(SHOTS / "explorer_phone_magnifier.png"))
+        view.locator(".tl-magnifier-close").tap()
+        assert not magnifier.is_visible()

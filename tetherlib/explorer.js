@@ -437,6 +437,7 @@ function shadeOfLength(length, full, failed) {
 function makeCanvas(width, height, className, style, title = "") {
   const canvas = el("canvas", { width, height, className, title }, style);
   canvas.logical = { width, height };
+  canvas.style.aspectRatio = `${width} / ${height}`;   // the shown shape is the logical one, whatever the backing store
   return canvas;
 }
 function prepare(canvas) {
@@ -648,6 +649,10 @@ function fromBase64(b64, Type) {
 
 const show = v => String(v);                         // a pair: every digit of the value computed
 const show6 = v => String(+v.toPrecision(6));        // derived quantities (Eq. 7 both ways)
+const scientific = v => {   // 6 significant digits as m × 10^e (HTML)
+  const [mantissa, exponent] = v.toExponential(5).split("e");
+  return `${+mantissa} \u00d7 10<sup>${+exponent}</sup>`;
+};
 const sliderValue = position => +Math.pow(10, position).toPrecision(4);   // a drag sets a 4-digit value
 
 function extremesText(e) {
@@ -729,7 +734,7 @@ function render({ model, el: host }) {
   }
   const dimMessage = el("div", { className: "tl-dim-result" }, "font-family: monospace; margin-top: 4px;");
   const dimConstants = el("div", { className: "tl-dim-constants" }, "font-size: 12px; color: #444; margin-top: 4px;");
-  dimConstants.innerHTML = `the book's constants: \u03bc = g R<sub>e</sub>\u00b2 = ${show6(physics.mu)} m\u00b3/s\u00b2 ` +
+  dimConstants.innerHTML = `the book's constants: \u03bc = g R<sub>e</sub>\u00b2 = ${scientific(physics.mu)} m\u00b3/s\u00b2 ` +
     `(g = ${physics.gravity} m/s\u00b2, R<sub>e</sub> = ${physics.earthRadius / 1e3} km), ` +
     `\u03a9 = \u221a(\u03bc/(R<sub>e</sub> + h)\u00b3)`;
   dimensional.append(dimRow, dimMessage, dimConstants);
@@ -1020,6 +1025,7 @@ function render({ model, el: host }) {
     magnifierCanvas.logical = size;
     magnifierCanvas.style.width = `${size.width}px`;
     magnifierCanvas.style.height = `${size.height}px`;
+    magnifierCanvas.style.aspectRatio = `${size.width} / ${size.height}`;
     magnifier.hidden = false;
     const a = m.angles;
     magnifierInfo.innerHTML = `\u03b8\u2080 ${a[lens.i0]}\u00b0 to ${a[lens.i0 + k - 1]}\u00b0, ` +
