@@ -72,10 +72,10 @@ sphinx:
         colab_url: ""
     nb_render_markdown_format: myst   # Markdown outputs (computed tables, math) rendered like the text
     mathjax_path: "offline/mathjax/tex-mml-chtml.js"
-    # Deferred: the page's text is shown before the widget manager (3.6 MB) is run; the last script asks
-    # for the manager's and anywidget's modules before the page's load event (book/js/widgets-preload.js).
+    # Deferred: the page's text is shown before the widget manager (3.6 MB) is run; the last script renders
+    # the widgets as soon as the manager is ready, not on the page's load event (book/js/render-widgets.js).
     nb_ipywidgets_js:
       "offline/require.js": {"defer": "defer"}
       "offline/require-config.js": {"defer": "defer"}
       "offline/html-manager/dist/embed-amd.js": {"defer": "defer"}
-      "offline/widgets-preload.js": {"defer": "defer"}
+      "offline/render-widgets.js": {"defer": "defer"}

@@ -137,7 +137,7 @@ def test_explorer_hands_the_page_the_library_constants():
     assert view.engine == "page"
     assert view.method == method_constants()
     assert view.physics == {"mu": constants.EARTH_MU_M3PS2, "earthRadius": constants.EARTH_RADIUS_M,
-                            "gravity": constants.STANDARD_GRAVITY_MPS2}
+                            "standardGravity": constants.STANDARD_GRAVITY_MPS2}
     assert view.reference_tolerance == explorer.REFERENCE_TOLERANCE
     assert view.rtol == DEFAULT_RTOL and view.atol == DEFAULT_ATOL and view.initial_length == constants.INITIAL_LENGTH
     assert view.max_steps == DEFAULT_MAX_STEPS and view.drag == 0.0

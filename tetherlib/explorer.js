@@ -432,8 +432,9 @@ function shadeOfLength(length, full, failed) {
 }
 
 // Canvases are drawn in fixed logical units (`canvas.logical`, which the layout below and the mapping of a
-// click use) on a backing store of the size the canvas is shown at times the device's pixel ratio, so that
-// cells, lines and text are sharp on any screen; `canvas.redraw` repeats its last drawing when that changes.
+// click use) on a backing store of the size the canvas is shown at (`canvas.shownWidth`, CSS px, which a
+// resize observer keeps, so that drawing never forces a layout) times the device's pixel ratio: cells,
+// lines and text are sharp on any screen.  `canvas.redraw` repeats its last drawing when either changes.
 function makeCanvas(width, height, className, style, title = "") {
   const canvas = el("canvas", { width, height, className, title }, style);
   canvas.logical = { width, height };
@@ -442,8 +443,8 @@ function makeCanvas(width, height, className, style, title = "") {
 }
 function prepare(canvas) {
   const { width: W, height: H } = canvas.logical;
-  const shown = canvas.getBoundingClientRect().width;
-  const scale = (shown > 0 ? shown / W : 1) * (window.devicePixelRatio || 1);
+  const shown = canvas.shownWidth > 0 ? canvas.shownWidth : W;
+  const scale = shown / W * (window.devicePixelRatio || 1);
   const bw = Math.max(1, Math.round(W * scale)), bh = Math.max(1, Math.round(H * scale));
   if (canvas.width !== bw) canvas.width = bw;
   if (canvas.height !== bh) canvas.height = bh;
@@ -735,7 +736,7 @@ function render({ model, el: host }) {
   const dimMessage = el("div", { className: "tl-dim-result" }, "font-family: monospace; margin-top: 4px;");
   const dimConstants = el("div", { className: "tl-dim-constants" }, "font-size: 12px; color: #444; margin-top: 4px;");
   dimConstants.innerHTML = `the book's constants: \u03bc = g R<sub>e</sub>\u00b2 = ${scientific(physics.mu)} m\u00b3/s\u00b2 ` +
-    `(g = ${physics.gravity} m/s\u00b2, R<sub>e</sub> = ${physics.earthRadius / 1e3} km), ` +
+    `(g = ${physics.standardGravity} m/s\u00b2, R<sub>e</sub> = ${physics.earthRadius / 1e3} km), ` +
     `\u03a9 = \u221a(\u03bc/(R<sub>e</sub> + h)\u00b3)`;
   dimensional.append(dimRow, dimMessage, dimConstants);
 
@@ -799,7 +800,15 @@ function render({ model, el: host }) {
   // Every canvas is redrawn at its new size when the layout or the device's pixel ratio changes.
   const canvases = [attitude, logmap, magnifierCanvas, history, path];
   if (typeof ResizeObserver !== "undefined") {
-    const observer = new ResizeObserver(entries => { for (const e of entries) if (e.target.redraw) e.target.redraw(); });
+    const observer = new ResizeObserver(entries => {
+      for (const e of entries) {
+        const canvas = e.target, width = e.contentRect.width;
+        if (width > 0 && width !== canvas.shownWidth) {
+          canvas.shownWidth = width;
+          if (canvas.redraw) canvas.redraw();
+        }
+      }
+    });
     for (const c of canvases) observer.observe(c);
   }
   const watchRatio = () => {
@@ -1023,6 +1032,7 @@ function render({ model, el: host }) {
     lens = { ci, cj, i0: clamp(ci), j0: clamp(cj), k, cell };
     const size = magnifierSize(k, cell);
     magnifierCanvas.logical = size;
+    magnifierCanvas.shownWidth = size.width;
     magnifierCanvas.style.width = `${size.width}px`;
     magnifierCanvas.style.height = `${size.height}px`;
     magnifierCanvas.style.aspectRatio = `${size.width} / ${size.height}`;

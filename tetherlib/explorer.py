@@ -91,7 +91,7 @@ is shown with that reference's printed AD and PFD (the page's rule; see :func:`e
 MISSION = {"altitude_km": 1200.0, "length_km": 2.85, "tension_mN": 100.0, "mass_kg": 17.5, "speed_mps": 5.0}
 """The dimensional panel's starting mission: Table 1, row 3 of the paper (the book passes its own, the same)."""
 
-PHYSICS = {"mu": EARTH_MU_M3PS2, "earthRadius": EARTH_RADIUS_M, "gravity": STANDARD_GRAVITY_MPS2}
+PHYSICS = {"mu": EARTH_MU_M3PS2, "earthRadius": EARTH_RADIUS_M, "standardGravity": STANDARD_GRAVITY_MPS2}
 """The physical constants the page's Eq. (7) uses, from :mod:`tetherlib.core.constants` (μ = g R_e²)."""
 
 

@@ -130,7 +130,7 @@ def copy_assets():
     (STATIC / "html-manager" / "dist").mkdir(parents=True)
     (STATIC / "anywidget").mkdir(parents=True)
     shutil.copy(NODE / "requirejs" / "require.js", STATIC / "require.js")
-    for script in ("require-config.js", "widgets-preload.js"):
+    for script in ("require-config.js", "render-widgets.js"):
         shutil.copy(ROOT / "book" / "js" / script, STATIC / script)
     manager = NODE / "@jupyter-widgets" / "html-manager" / "dist"
     for path in manager.iterdir():
@@ -416,7 +416,7 @@ def sources():
     found = [ROOT / name for name in ("_config.yml", "_toc.yml", "references.bib", "requirements.txt",
                                       "package-lock.json", "pyproject.toml", "tools/build_book.py",
                                       "tools/book_kernel.py")]
-    for folder, patterns in (("book", ("*",)), ("_ext", ("*",)), ("tetherlib", ("*.py", "*.js"))):
+    for folder, patterns in (("book", ("*",)), ("_ext", ("*",)), ("tetherlib", ("*.py", "*.js", "*.npz"))):
         for pattern in patterns:
             found += [path for path in (ROOT / folder).rglob(pattern)
                       if path.is_file() and not {"__pycache__", ".ipynb_checkpoints"} & set(path.parts)
