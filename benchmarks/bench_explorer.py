@@ -14,7 +14,10 @@ Three parts (``--parts``, default all):
 * ``page``: the built book's explorer page (``_build/html``, served on 127.0.0.1), opened ``--loads`` times,
   each in a fresh browser context (an empty cache), left alone: the first contentful paint (the page's
   text), the page's ``load`` event and when the explorer has drawn its first map (``tetherlibLastMap.drawnAt``),
-  all from the start of the navigation, and the first map's delay after ``load``.  Medians and ranges.
+  all from the start of the navigation, and the first map's delay after ``load``; and, from the page's
+  CPU profile, how long its main thread was busy up to the first map (from the navigation's start, from
+  DOMContentLoaded, from ``load``): on a shared machine the wall times include waiting for a core, the
+  busy times do not.  Medians and ranges.
 * ``run-all``: the chapter's first *Run All* on a fresh clone: a ``git clone`` of this checkout's HEAD, its
   bytecode compiled (as ``make lab`` does), then ``book/05_explorer.ipynb`` run by papermill in a fresh
   kernel of this venv importing ``tetherlib`` and ``studies`` from the clone (so numba's cache is empty)
@@ -115,6 +118,33 @@ def time_maps(page, repeats, figures):
     return browser_name
 
 
+SAMPLE_US = 250
+"""The page's CPU profile: one sample every 250 µs of its main thread."""
+
+
+def busy_ms(profile, now):
+    """A function (start, end) → ms of the page's main thread busy between two of its ``performance.now`` times.
+
+    Counted from V8's sampling ``profile`` (its samples other than ``(idle)``, each worth the time to the
+    next one); ``now``, the page's ``performance.now`` read just before the profile stopped, aligns the two
+    clocks.  On a machine shared with other jobs the page waits for a core as well as working: the busy time
+    is what the work takes, close to the wall time a quiet machine would show (the page waits for no
+    network: it is served on 127.0.0.1)."""
+    names = {node["id"]: node["callFrame"]["functionName"] for node in profile["nodes"]}
+    offset = now - profile["endTime"] / 1000.0
+    stamps, t = [], profile["startTime"]
+    for sample, delta in zip(profile["samples"], profile["timeDeltas"]):
+        t += delta
+        stamps.append((t / 1000.0 + offset, names[sample] != "(idle)"))
+    stamps.append((profile["endTime"] / 1000.0 + offset, False))
+
+    def busy(start, end):
+        return sum(min(b, end) - max(a, start) for (a, working), (b, _) in zip(stamps, stamps[1:])
+                   if working and b > start and a < end)
+
+    return busy
+
+
 def spread(values, unit="ms", digits=0):
     """``median (fastest–slowest) unit`` of ``values``."""
     return (f"{statistics.median(values):.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f}) {unit}")
@@ -133,8 +163,15 @@ def time_page(browser, loads, figures, html=ROOT / "_build" / "html"):
         for _ in range(loads):
             context = browser.new_context(viewport={"width": 1280, "height": 900})
             page = context.new_page()
+            profiler = context.new_cdp_session(page)
+            profiler.send("Profiler.enable")
+            profiler.send("Profiler.setSamplingInterval", {"interval": SAMPLE_US})
+            profiler.send("Profiler.start")
             page.goto(url + "book/05_explorer.html", wait_until="commit")
-            rows.append(page.evaluate(PAGE_TIMING))
+            row = page.evaluate(PAGE_TIMING)
+            now = page.evaluate("() => performance.now()")
+            row["busy"] = busy_ms(profiler.send("Profiler.stop")["profile"], now)
+            rows.append(row)
             context.close()
     after = [r["drawn"] - r["load"] for r in rows]
     print(f"\nthe explorer page opened {loads} times (fresh contexts; a {rows[0]['n']} x {rows[0]['n']} first map), "
@@ -146,6 +183,10 @@ def time_page(browser, loads, figures, html=ROOT / "_build" / "html"):
         figures[f"explorer page: {name}, from navigation"] = spread(values)
     print(f"  {'first map drawn after the load event':36s} {spread(after)}")
     figures["explorer page: first map drawn after the load event"] = spread(after)
+    for name, start in (("the start of the navigation", None), ("DOMContentLoaded", "dcl"), ("the load event", "load")):
+        values = [r["busy"](r[start] if start else 0.0, r["drawn"]) for r in rows]
+        print(f"  main-thread CPU from {name} to the first map: {spread(values)}")
+        figures[f"explorer page: main-thread CPU from {name} to the first map"] = spread(values)
 
 
 def time_run_all(figures):
