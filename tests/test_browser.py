@@ -133,7 +133,7 @@ PAGE_CHECKS_JS = r"""
   }
   const bar = /\d+%\|[\u2588\u258f\u258e\u258d\u258c\u258b\u258a\u2589 #]*\|\s*\d+\/\d+/;
   for (const e of column.querySelectorAll('.cell_output')) { if (bar.test(e.textContent || '')) problems.progress_bar.push('tqdm text: ' + short(e)); }
-  for (const script of document.querySelectorAll('script[type="application/vnd.jupyter.widget-state+json"]')) {
+  for (const script of document.querySelectorAll('script[type^="application/vnd.jupyter.widget-state+json"]')) {
     if (/ProgressModel/.test(script.textContent)) problems.progress_bar.push('a progress widget in the saved widget state');
   }
   // a display equation, table or text block wider than the room it has, with no way to scroll to the rest

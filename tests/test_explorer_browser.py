@@ -294,7 +294,8 @@ def test_clamping_is_said_and_the_title_is_plain_text(browser, site):
 
 def page_settings(page):
     """The explorer's starting traits as the page holds them (its saved widget state)."""
-    text = page.locator("script[type='application/vnd.jupyter.widget-state+json']").first.text_content()
+    # its type gains "; rendered" once book/js/render-widgets.js has rendered it
+    text = page.locator("script[type^='application/vnd.jupyter.widget-state+json']").first.text_content()
     (model,) = [m["state"] for m in json.loads(text)["state"].values() if m["model_name"] == "AnyModel"]
     return model
 
@@ -330,6 +331,8 @@ def test_the_page_draws_its_first_map_by_itself(browser, site):
         timing = page.evaluate("""() => ({ drawn: document.querySelector('.tetherlib-explorer').tetherlibLastMap.drawnAt,
                                            load: performance.getEntriesByType('navigation')[0].loadEventStart })""")
         print(f"\nfirst map drawn {timing['drawn'] - timing['load']:.0f} ms after the load event (not a limit here)")
+        page.wait_for_timeout(500)
+        assert page.locator(ROOT_SELECTOR).count() == 1, "the widget is rendered once (book/js/render-widgets.js)"
         recorder.assert_clean()
     finally:
         context.close()
