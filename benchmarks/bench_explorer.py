@@ -14,10 +14,10 @@ Three parts (``--parts``, default all):
 * ``page``: the built book's explorer page (``_build/html``, served on 127.0.0.1), opened ``--loads`` times,
   each in a fresh browser context (an empty cache), left alone: the first contentful paint (the page's
   text), the page's ``load`` event and when the explorer has drawn its first map (``tetherlibLastMap.drawnAt``),
-  all from the start of the navigation, and the first map's delay after ``load``; and, from the page's
-  CPU profile, how long its main thread was busy up to the first map (from the navigation's start, from
-  DOMContentLoaded, from ``load``): on a shared machine the wall times include waiting for a core, the
-  busy times do not.  Medians and ranges.
+  all from the start of the navigation, and the first map's delay after ``load``; and the CPU time of the
+  page's main thread up to the first map, and from ``load`` to it (Chromium's task durations in thread
+  time, read when ``load`` fires and just after the first map): on a shared machine the wall times include
+  waiting for a core, the CPU times do not, so they tell what a quiet machine would take.  Medians and ranges.
 * ``run-all``: the chapter's first *Run All* on a fresh clone: a ``git clone`` of this checkout's HEAD, its
   bytecode compiled (as ``make lab`` does), then ``book/05_explorer.ipynb`` run by papermill in a fresh
   kernel of this venv importing ``tetherlib`` and ``studies`` from the clone (so numba's cache is empty)
@@ -118,31 +118,10 @@ def time_maps(page, repeats, figures):
     return browser_name
 
 
-SAMPLE_US = 250
-"""The page's CPU profile: one sample every 250 µs of its main thread."""
-
-
-def busy_ms(profile, now):
-    """A function (start, end) → ms of the page's main thread busy between two of its ``performance.now`` times.
-
-    Counted from V8's sampling ``profile`` (its samples other than ``(idle)``, each worth the time to the
-    next one); ``now``, the page's ``performance.now`` read just before the profile stopped, aligns the two
-    clocks.  On a machine shared with other jobs the page waits for a core as well as working: the busy time
-    is what the work takes, close to the wall time a quiet machine would show (the page waits for no
-    network: it is served on 127.0.0.1)."""
-    names = {node["id"]: node["callFrame"]["functionName"] for node in profile["nodes"]}
-    offset = now - profile["endTime"] / 1000.0
-    stamps, t = [], profile["startTime"]
-    for sample, delta in zip(profile["samples"], profile["timeDeltas"]):
-        t += delta
-        stamps.append((t / 1000.0 + offset, names[sample] != "(idle)"))
-    stamps.append((profile["endTime"] / 1000.0 + offset, False))
-
-    def busy(start, end):
-        return sum(min(b, end) - max(a, start) for (a, working), (b, _) in zip(stamps, stamps[1:])
-                   if working and b > start and a < end)
-
-    return busy
+def cpu_seconds(session):
+    """The page's main-thread CPU seconds so far: Chromium's TaskDuration measured in thread time
+    (``Performance.enable`` with ``timeDomain="threadTicks"``), which waits for a core do not count."""
+    return next(m["value"] for m in session.send("Performance.getMetrics")["metrics"] if m["name"] == "TaskDuration")
 
 
 def spread(values, unit="ms", digits=0):
@@ -163,14 +142,14 @@ def time_page(browser, loads, figures, html=ROOT / "_build" / "html"):
         for _ in range(loads):
             context = browser.new_context(viewport={"width": 1280, "height": 900})
             page = context.new_page()
-            profiler = context.new_cdp_session(page)
-            profiler.send("Profiler.enable")
-            profiler.send("Profiler.setSamplingInterval", {"interval": SAMPLE_US})
-            profiler.send("Profiler.start")
+            session = context.new_cdp_session(page)
+            session.send("Performance.enable", {"timeDomain": "threadTicks"})
+            at_load = []
+            page.on("load", lambda: at_load.append(cpu_seconds(session)))
             page.goto(url + "book/05_explorer.html", wait_until="commit")
             row = page.evaluate(PAGE_TIMING)
-            now = page.evaluate("() => performance.now()")
-            row["busy"] = busy_ms(profiler.send("Profiler.stop")["profile"], now)
+            row["cpu"] = 1e3 * cpu_seconds(session)   # read just after the first map (that reply's time is in it)
+            row["cpu_load"] = 1e3 * at_load[0] if at_load else None
             rows.append(row)
             context.close()
     after = [r["drawn"] - r["load"] for r in rows]
@@ -183,10 +162,13 @@ def time_page(browser, loads, figures, html=ROOT / "_build" / "html"):
         figures[f"explorer page: {name}, from navigation"] = spread(values)
     print(f"  {'first map drawn after the load event':36s} {spread(after)}")
     figures["explorer page: first map drawn after the load event"] = spread(after)
-    for name, start in (("the start of the navigation", None), ("DOMContentLoaded", "dcl"), ("the load event", "load")):
-        values = [r["busy"](r[start] if start else 0.0, r["drawn"]) for r in rows]
-        print(f"  main-thread CPU from {name} to the first map: {spread(values)}")
-        figures[f"explorer page: main-thread CPU from {name} to the first map"] = spread(values)
+    whole = [r["cpu"] for r in rows]
+    tail = [r["cpu"] - r["cpu_load"] for r in rows if r["cpu_load"] is not None]
+    print(f"  main-thread CPU (thread time), from the start to the first map: {spread(whole)}")
+    figures["explorer page: main-thread CPU, start to first map"] = spread(whole)
+    if tail:
+        print(f"  main-thread CPU (thread time), from the load event to the first map: {spread(tail)}")
+        figures["explorer page: main-thread CPU, load event to first map"] = spread(tail)
 
 
 def time_run_all(figures):
