@@ -195,7 +195,9 @@ def time_run_all(figures):
         durations = [c["metadata"]["papermill"]["duration"] or 0.0 for c in cells]
         run_all = sum(durations)
         slowest = max(range(len(cells)), key=lambda i: durations[i])
-        first_line = "".join(cells[slowest]["source"]).splitlines()[0]
+        lines = [line for line in "".join(cells[slowest]["source"]).splitlines()
+                 if line.strip() and not line.lstrip().startswith(("#", "import ", "from "))]
+        first_line = (lines or ["(imports only)"])[0].strip()   # what the cell does, past its imports
         print(f"\nfirst Run All of book/05_explorer.ipynb on a fresh clone of {head} (empty numba and sweep caches):")
         print(f"  the cells: {run_all:.1f} s; the slowest, {durations[slowest]:.1f} s: {first_line!r}")
         print(f"  papermill's whole run (kernel start included): {wall:.1f} s, {cpu:.1f} s of CPU (papermill and the kernel;"
