@@ -473,3 +473,22 @@ def test_the_page_shows_a_printed_value_beside_its_pair(tmp_path):
                         "AD 76.98 %, PFD 16.58 %")
     assert texts[2] == ""
     assert texts[3] == "printed in the paper's Table 1, rows 6 and 8 (Figs. 7, 10): AD 88.43 %, PFD 48.14 %"
+
+
+def test_a_slow_start_shows_a_progress_bar_and_a_quick_one_none(monkeypatch, capsys):
+    """explore() shows a bar (on stderr here; a widget in a notebook) only once it has worked for a second, e.g.
+    while numba compiles the first map's kernels, and removes it when done; the environment can switch it off."""
+    import time
+
+    monkeypatch.delenv("TETHERLIB_PROGRESS", raising=False)
+    monkeypatch.delenv("TQDM_DISABLE", raising=False)
+    explorer.explore(step_deg=30)
+    assert "explorer" not in capsys.readouterr().err
+    library_map = explorer.MapView.library_map
+    monkeypatch.setattr(explorer, "PROGRESS_DELAY", 0.2)
+    monkeypatch.setattr(explorer.MapView, "library_map", lambda self: time.sleep(0.6) or library_map(self))
+    explorer.explore(step_deg=30, lp0=2.5)
+    assert "explorer: first map:   0%" in capsys.readouterr().err
+    monkeypatch.setenv("TETHERLIB_PROGRESS", "0")
+    explorer.explore(step_deg=30, lp0=2.6)
+    assert "explorer" not in capsys.readouterr().err

@@ -35,6 +35,7 @@ imports this module.
 """
 
 import base64
+import threading
 from pathlib import Path
 from typing import NamedTuple
 
@@ -87,6 +88,9 @@ TIE_TOLERANCE = 1e-9
 REFERENCE_TOLERANCE = 5e-4
 """A pair within this relative distance of a reference's pair in both L̃′₀ and T̃₀ (four significant digits)
 is shown with that reference's printed AD and PFD (the page's rule; see :func:`explore`'s ``references``)."""
+
+PROGRESS_DELAY = 1.0
+"""Seconds :func:`explore` works before it shows a progress bar (none for a quicker start)."""
 
 MISSION = {"altitude_km": 1200.0, "length_km": 2.85, "tension_mN": 100.0, "mass_kg": 17.5, "speed_mps": 5.0}
 """The dimensional panel's starting mission: Table 1, row 3 of the paper (the book passes its own, the same)."""
@@ -427,14 +431,25 @@ def explore(lp0=None, tension=None, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAUL
     from tqdm.auto import tqdm   # here, as in tetherlib.sweeps: its import is slow
 
     choices = {step_deg, *STEP_CHOICES, *(KERNEL_STEP_CHOICES if engine == "kernel" else ())}
-    with tqdm(total=2, desc="explorer: first map", unit="step", delay=1.0, leave=False,
+    with tqdm(total=2, desc="explorer: first map", unit="step", delay=PROGRESS_DELAY, leave=False,
               disable=not show_progress(progress)) as bar:
-        view = MapView(lp0=lp0, tension=tension, step_deg=step_deg, rtol=rtol, atol=atol, drag=drag,
-                       step_choices=sorted(choices, reverse=True), engine=engine, gravity=gravity,
-                       length_ratio=length_ratio, mass_fraction=mass_fraction, dimensional=mission,
-                       references=references)   # its first map (by the kernel) is computed now
-        bar.set_description("explorer: background log map", refresh=False)
-        bar.update()
-        _log_background(view, background(log_points, rtol, atol, progress=progress))
-        bar.update()
+        # shown once the first step has taken PROGRESS_DELAY (numba compiling the kernels, the first time),
+        # not only at the first update after it
+        shown = None if bar.disable else threading.Timer(PROGRESS_DELAY, bar.refresh)
+        if shown is not None:
+            shown.daemon = True
+            shown.start()
+        try:
+            view = MapView(lp0=lp0, tension=tension, step_deg=step_deg, rtol=rtol, atol=atol, drag=drag,
+                           step_choices=sorted(choices, reverse=True), engine=engine, gravity=gravity,
+                           length_ratio=length_ratio, mass_fraction=mass_fraction, dimensional=mission,
+                           references=references)   # its first map (by the kernel) is computed now
+            bar.set_description("explorer: background log map", refresh=False)
+            bar.update()
+            _log_background(view, background(log_points, rtol, atol, progress=progress))
+            bar.update()
+        finally:
+            if shown is not None:
+                shown.cancel()
+                shown.join()
     return view
