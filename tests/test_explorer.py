@@ -412,7 +412,7 @@ def test_the_shipped_background_holds_the_sweep_it_names(cache_dir):
 
 @pytest.mark.slow
 def test_the_shipped_background_equals_a_fresh_sweep(cache_dir):
-    """The whole shipped map against a fresh 101 × 101 sweep (an empty cache; about a minute on two cores)."""
+    """The whole shipped map against a fresh 101 × 101 sweep (an empty cache: 10 201 maps computed; marked slow)."""
     import explorer_background   # tools/explorer_background.py
 
     assert explorer_background.differences(explorer.shipped_background(),
