@@ -7,7 +7,7 @@ The file holds :func:`tetherlib.explorer.background_sweep` at its defaults (101 
 of the paper's ranges, 5° IP grids, the library's tolerances): its axes, AD and PFD, the sweep's settings
 and the hash of the kernel sources that computed it (:func:`tetherlib.core.kernel.source_hash`), so that
 :func:`tetherlib.explorer.background` uses it only for the map it is.  With it the explorer opens without
-computing 10 201 deployment maps (about a minute on two cores).  Rerun this after any change of the
+computing 10 201 deployment maps.  Rerun this after any change of the
 kernels (``tests/test_explorer.py`` fails until then); the sweep is cached (``$TETHERLIB_CACHE_DIR``), so
 a rerun with nothing changed takes seconds.
 """
