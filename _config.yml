@@ -82,7 +82,10 @@ sphinx:
     # Equation numbers 0.4em from the column's right edge, not MathJax's 0.8em: MathJax keeps that
     # indent on both sides of a numbered equation, so it decides whether Eqs. (1)-(7) fit a phone.
     mathjax3_config: {tex: {tagIndent: "0.4em"}}
+    # Deferred: the page's text is shown before the widget manager (3.6 MB) is run; the last script renders
+    # the widgets as soon as the manager is ready, not on the page's load event (book/js/render-widgets.js).
     nb_ipywidgets_js:
-      "offline/require.js": {}
-      "offline/require-config.js": {}
-      "offline/html-manager/dist/embed-amd.js": {}
+      "offline/require.js": {"defer": "defer"}
+      "offline/require-config.js": {"defer": "defer"}
+      "offline/html-manager/dist/embed-amd.js": {"defer": "defer"}
+      "offline/render-widgets.js": {"defer": "defer"}
