@@ -386,8 +386,6 @@ def test_make_lab_works_on_a_copy_that_renders_as_the_book(lab):
 
 @pytest.mark.slow
 @pytest.mark.browser
-@pytest.mark.xfail(strict=False, reason="view.set and the kernel's read-back of a pair come with the explorer's "
-                                        "change (issue 30, wt-explorer), not on this branch")
 def test_a_pair_set_from_python_reads_back_in_the_same_cell(lab):
     """The read-back cell (set, read, compare with ``==`` in one cell) as the first Run All saved it, under a
     second Run All after the kernel's restart, and run again on its own once the page has answered."""
