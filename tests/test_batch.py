@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tetherlib.core import batch
-from tetherlib.core.equations import EXACT, LINEAR, MASSIVE, SPHERICAL
+from tetherlib.core.equations import ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL
 from tetherlib.core.stepper import FAILED, FULL, STOPPED, deploy
 
 RNG = np.random.default_rng(20)
@@ -20,22 +20,23 @@ TASK_PITCH = RNG.uniform(-math.pi / 2, math.pi / 2, COUNT)
 TASK_ROLL = RNG.uniform(0.0, math.pi / 2, COUNT)
 
 
-def run_batch(model, length_ratio, mass_fraction, event_checks, max_steps=100_000, tether_mass=0.0):
+def run_batch(model, length_ratio, mass_fraction, event_checks, max_steps=100_000, tether_mass=0.0, orbit=(0.0, 0.0)):
     outputs = (np.empty(COUNT), np.empty(COUNT, np.int8), np.empty(COUNT, np.int64), np.empty(COUNT),
                np.empty((COUNT, 6)))
     batch.deploy_many(LP0, TENSION, DRAG, TASK_PARAMETER, TASK_PITCH, TASK_ROLL, 1e-5, 1e-6, 1e-9, max_steps,
-                      model, length_ratio, mass_fraction, tether_mass, event_checks, *outputs)
+                      model, length_ratio, mass_fraction, tether_mass, *orbit, event_checks, *outputs)
     return outputs
 
 
-def one_at_a_time(model, length_ratio, mass_fraction, event_checks, max_steps=100_000, tether_mass=0.0):
+def one_at_a_time(model, length_ratio, mass_fraction, event_checks, max_steps=100_000, tether_mass=0.0,
+                  orbit=(0.0, 0.0)):
     """The generic :func:`deploy` (the model chosen at every stage), one trajectory per call."""
     rows = []
     for k in range(COUNT):
         p = TASK_PARAMETER[k]
         result = deploy(LP0[p], TENSION[p], DRAG[p], TASK_PITCH[k], TASK_ROLL[k], 1e-5, 1e-6, 1e-9, math.inf,
-                        max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks, np.empty(0),
-                        np.empty((0, 6)))
+                        max_steps, model, length_ratio, mass_fraction, tether_mass, *orbit, event_checks,
+                        np.empty(0), np.empty((0, 6)))
         rows.append(result)
     return (np.array([r[0] for r in rows]), np.array([r[1] for r in rows], np.int8),
             np.array([r[2] for r in rows], np.int64), np.array([r[3] for r in rows]),
@@ -62,6 +63,17 @@ def test_the_massive_model_batch_gives_the_generic_bits(monkeypatch):
     expected = one_at_a_time(MASSIVE, 0.0, 0.4, 0, tether_mass=0.3)
     for got, want in zip(run_batch(MASSIVE, 0.0, 0.4, 0, tether_mass=0.3), expected):
         np.testing.assert_array_equal(got, want, strict=True)
+
+
+@pytest.mark.parametrize("model, length_ratio, mass_fraction", [(ECCENTRIC, 0.0, 0.5), (ECCENTRIC_EXACT, 0.05, 0.3)])
+def test_the_eccentric_model_batches_give_the_generic_bits(monkeypatch, model, length_ratio, mass_fraction):
+    monkeypatch.setattr(batch, "thread_count", lambda: 2)
+    orbit = (0.1, 1.2)
+    expected = one_at_a_time(model, length_ratio, mass_fraction, 0, orbit=orbit)
+    for got, want in zip(run_batch(model, length_ratio, mass_fraction, 0, orbit=orbit), expected):
+        np.testing.assert_array_equal(got, want, strict=True)
+    circular = run_batch(EXACT if length_ratio else LINEAR, length_ratio, mass_fraction, 0)
+    assert np.max(np.abs(expected[0] - circular[0])) > 1e-4  # the orbit is in there
 
 
 def _reachable(function, seen=None):
@@ -122,7 +134,7 @@ def test_the_thread_pool_is_started_again_in_a_forked_child(monkeypatch):
 def test_an_empty_batch_is_a_no_op():
     empty = (np.empty(0), np.empty(0, np.int8), np.empty(0, np.int64), np.empty(0), np.empty((0, 6)))
     batch.deploy_many(LP0, TENSION, DRAG, np.empty(0, np.int64), np.empty(0), np.empty(0), 1e-5, 1e-6, 1e-9,
-                      100, LINEAR, 0.0, 0.5, 0.0, 0, *empty)
+                      100, LINEAR, 0.0, 0.5, 0.0, 0.0, 0.0, 0, *empty)
 
 
 def test_a_first_batch_compiles_on_the_calling_thread_before_any_helper_starts(monkeypatch):

@@ -120,7 +120,7 @@ def test_sim_threads_past_the_last_trajectory_write_nothing(monkeypatch):
     monkeypatch.setattr(gpu, "THREADS_PER_BLOCK", 2)
     tasks = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), np.zeros(2), np.array([0, 1, 1]),
              np.radians([10.0, -40.0, 60.0]), np.radians([0.0, 30.0, -75.0]), 1e-5, 1e-6, 1e-9, 100_000, 1, 0.0, 0.5,
-             0.0, 0)
+             0.0, 0.0, 0.0, 0)
     results = []
     for engine in (deploy_many, gpu.deploy_many_cuda):
         outputs = (np.full(3, -1.0), np.full(3, -1, np.int8), np.full(3, -1), np.full(3, -1.0), np.full((3, 6), -1.0))
@@ -206,7 +206,7 @@ def test_rebuilt_functions_share_the_kernel_code():
             assert python.__code__ is kernel.py_func.__code__
 
 
-PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, i8, i8, f8, f8, f8, i8, f1, f2, f1, int8[::1], i1, f1, f2"
+PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, i8, i8, f8, f8, f8, f8, f8, i8, f1, f2, f1, int8[::1], i1, f1, f2"
 
 
 @pytest.mark.skipif(SIMULATOR, reason="the simulator does not compile")

@@ -83,7 +83,7 @@ def test_fold_is_an_exact_symmetry_of_the_model():
     lp0, tension = FIG_7
     for p_raw, r_raw, p, r in zip(raw_pitch, raw_roll, pitch, roll):
         results = [deploy(lp0, tension, 0.0, math.radians(a), math.radians(b), tetherlib.INITIAL_LENGTH, 1e-11,
-                          1e-13, math.inf, 100_000, LINEAR, 0.0, 0.5, 0.0, 0, np.empty(0), np.empty((0, 6)))
+                          1e-13, math.inf, 100_000, LINEAR, 0.0, 0.5, 0.0, 0.0, 0.0, 0, np.empty(0), np.empty((0, 6)))
                    for a, b in ((p_raw, r_raw), (p, r))]
         assert results[0][1] == results[1][1]
         assert results[0][0] == pytest.approx(results[1][0], abs=1e-8)

@@ -248,14 +248,20 @@ ATOL_MIN = 4.0 * GRAVITY_BOUND / SQRT_MAX_SIXTH
 """Smallest absolute tolerance the integrator handles (:func:`kernel_limits`), ≈ 4.7e-152."""
 
 
-def check_kernel_range(lp0, tension, drag, atol, names=None):
+def check_kernel_range(lp0, tension, drag, atol, names=None, factors=(1.0, 1.0)):
     """Raise a one-line ``ValueError`` unless (L̃′₀, T̃₀, k̃) lie in the range of :func:`kernel_limits`.
 
     ``lp0`` and ``tension`` may be arrays (every entry is checked, the extreme one is named);
-    ``names`` maps ``"lp0"``, ``"tension"``, ``"drag"`` to the names the message uses.
+    ``names`` maps ``"lp0"``, ``"tension"``, ``"drag"`` to the names the message uses.  ``factors``: what the
+    integrator's L̃′₀ and T̃₀ are at most, per unit of the ones given (a release on an ellipse:
+    :func:`tetherlib.orbit.release_factors`); the bounds are divided by them.
     """
     names = {"lp0": "lp0", "tension": "tension", "drag": "drag", "atol": "atol", **(names or {})}
     limits = kernel_limits(atol)
+    if factors != (1.0, 1.0):
+        speed, pull = factors
+        limits = {"lp0": limits["lp0"] / speed, "tension": limits["tension"] / pull,
+                  "drag_speed_sq": limits["drag_speed_sq"] / (speed * speed)}
     why = f"(the range the integrator handles at {names['atol']}={atol:g}; see tetherlib._validation.kernel_limits)"
     lp0 = np.asarray(lp0, dtype=float)
     tension = np.asarray(tension, dtype=float)

@@ -11,6 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .core.batch import deploy_many
+from .orbit import from_anomaly, release_speed
 
 
 class Integrated(NamedTuple):
@@ -21,9 +22,9 @@ class Integrated(NamedTuple):
     outcome: np.ndarray
     steps: np.ndarray
     final_time: np.ndarray
-    """t̃ at the terminal event."""
+    """t̃ at the terminal event (the mean anomaly elapsed on an eccentric orbit)."""
     end_state: np.ndarray
-    """Rotating-frame Cartesian state at the event (a last axis of 6)."""
+    """Rotating-frame Cartesian state at the event (a last axis of 6; rates per unit t̃)."""
 
 
 @contextlib.contextmanager
@@ -46,7 +47,8 @@ def integrate_tasks(lp0, tension, task_parameter, task_pitch_deg, task_roll_deg,
     ``lp0`` and ``tension`` are equal-length arrays of checked pairs (:meth:`Options.check_kernel_range`), each
     with the options' drag; ``event_checks`` is 0 for the library's event search, n ≥ 1 to see the stop only at
     n sign checks per step (:func:`tetherlib.core.stepper.deploy`).  Returns an :class:`Integrated` with one
-    entry per trajectory.
+    entry per trajectory.  On an eccentric orbit the kernels integrate in the true anomaly: the release speeds go
+    in as dL̃/dν, the times and end states come out in t̃ (:mod:`tetherlib.orbit`).
     """
     count = task_parameter.size
     final_length = np.empty(count)
@@ -57,11 +59,16 @@ def integrate_tasks(lp0, tension, task_parameter, task_pitch_deg, task_roll_deg,
     kernel = deploy_many
     if options.engine == "cuda":
         from .core.cuda import deploy_many_cuda as kernel
+    speeds = lp0.astype(float)
+    if options.eccentric:
+        speeds = release_speed(speeds, *options.kernel_orbit)
     with kernel_errors(lp0, tension):
-        kernel(lp0.astype(float), tension.astype(float), np.full(lp0.size, options.drag), task_parameter,
+        kernel(speeds, tension.astype(float), np.full(lp0.size, options.drag), task_parameter,
                np.deg2rad(task_pitch_deg), np.deg2rad(task_roll_deg), options.initial_length, options.rtol,
-               options.atol, options.max_steps, *options.kernel_model, event_checks, final_length, outcome, steps,
-               final_time, end_state)
+               options.atol, options.max_steps, *options.kernel_model, *options.kernel_orbit, event_checks,
+               final_length, outcome, steps, final_time, end_state)
+    if options.eccentric:
+        final_time, end_state = from_anomaly(*options.kernel_orbit, final_time, end_state)
     return Integrated(final_length, outcome, steps, final_time, end_state)
 
 

@@ -74,7 +74,8 @@ class DeploymentMap:
     rtol, atol, initial_length : float
         The integration settings used.
     duration : ndarray
-        Time t̃ = tΩ from release to the terminal event per IP (divide by 2π for orbits).
+        Time t̃ = tΩ from release to the terminal event per IP (divide by 2π for orbits; on an eccentric orbit
+        t̃ = nt, n the mean motion).
     end_pitch_deg, end_roll_deg : ndarray
         θ and φ at the event, degrees (θ in (−180°, 180°], φ in [−90°, 90°]; θ is NaN on the pole).
     end_pitch_rate, end_roll_rate : ndarray
@@ -86,6 +87,9 @@ class DeploymentMap:
         ε = L_f/(R_e + h) and m_A/(m_A + m_B) of exact gravity (None for linear), or the f of a massive tether.
     tether_mass_ratio : float
         μ = ρL_f/m̄ (0: the paper's massless tether).
+    eccentricity, true_anomaly_deg : float
+        e of the centre of mass's orbit and the true anomaly ν₀ of the release, degrees (0, 0: the paper's
+        circular orbit).
     """
 
     lp0: float
@@ -108,6 +112,8 @@ class DeploymentMap:
     length_ratio: float | None = None
     mass_fraction: float | None = None
     tether_mass_ratio: float = 0.0
+    eccentricity: float = 0.0
+    true_anomaly_deg: float = 0.0
     _end_states: tuple | None = field(default=None, repr=False, compare=False)
     """(end states of the trajectories, reduced grid, axes): what :data:`END_ATTITUDE` are worked out from."""
 
@@ -160,7 +166,7 @@ class DeploymentMap:
 def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *,
                    drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
                    use_symmetry=True, formulation="cartesian", gravity="linear", length_ratio=None,
-                   mass_fraction=None, engine="cpu", tether_mass_ratio=0.0):
+                   mass_fraction=None, engine="cpu", tether_mass_ratio=0.0, eccentricity=0.0, true_anomaly_deg=0.0):
     """Deployment over the grid of initial positions for one (L̃′₀, T̃₀) (Figs. 3–11).
 
     Parameters
@@ -203,6 +209,14 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         μ = ρL_f/m̄ ≥ 0, the tether's mass over the dry bodies' effective mass: a straight tether of
         linear density ρ paid out of body A (:func:`~tetherlib.core.equations.rhs_massive`; linear
         gravity, Cartesian formulation).  0, the default, is the paper's massless tether, bit for bit.
+    eccentricity : float
+        e in [0, 1) of the Keplerian orbit of the centre of mass (:mod:`tetherlib.orbit`); 0, the default, is the
+        paper's circular orbit, bit for bit.  On an ellipse (L̃′₀, T̃₀) and t̃ are in units of the mean motion n
+        (Eq. 7 with Ω → n); with exact gravity ε = L_f/a (a the semi-major axis), below (1 − e)/2.  Needs a
+        massless tether and ``formulation="cartesian"``.
+    true_anomaly_deg : float
+        ν₀, the centre of mass's true anomaly at the release measured from perigee, degrees, in [−360, 360]
+        (0: at perigee, 180: at apogee); only with ``eccentricity > 0``.
 
     Returns
     -------
@@ -212,7 +226,7 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps, formulation=formulation,
         gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction,
         tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=step_deg, use_symmetry=use_symmetry,
-        engine=engine))
+        engine=engine, eccentricity=eccentricity, true_anomaly_deg=true_anomaly_deg))
 
 
 def compute_map(lp0, tension, options):
@@ -238,7 +252,7 @@ def compute_map(lp0, tension, options):
         steps=run.steps[0][source], rtol=options.rtol, atol=options.atol, initial_length=options.initial_length,
         duration=run.final_time[0][source], gravity=options.gravity, length_ratio=options.length_ratio,
         mass_fraction=options.mass_fraction, tether_mass_ratio=options.tether_mass_ratio,
-        _end_states=(run.end_state[0], reduced, reduced.pitch_deg))  # read-only axes, not the map's own
+        eccentricity=options.eccentricity, true_anomaly_deg=options.true_anomaly_deg, _end_states=(run.end_state[0], reduced, reduced.pitch_deg))  # read-only axes, not the map's own
     if result.failed_count:
         warnings.warn(f"{result.failed_count} of {result.count} trajectories failed at "
                       f"lp0={lp0:g}, tension={tension:g}; AD and PFD are NaN", RuntimeWarning, stacklevel=3)
@@ -247,7 +261,8 @@ def compute_map(lp0, tension, options):
 
 def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, *, drag=0.0,
                      initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS, formulation="cartesian",
-                     gravity="linear", length_ratio=None, mass_fraction=None, tether_mass_ratio=0.0):
+                     gravity="linear", length_ratio=None, mass_fraction=None, tether_mass_ratio=0.0, eccentricity=0.0,
+                     true_anomaly_deg=0.0):
     """Final lengths for arbitrary initial positions (not a grid), e.g. Monte Carlo samples.
 
     Parameters
@@ -258,6 +273,8 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
         Equal-length arrays of θ₀ and φ₀ in degrees, each in [−90, 90].
     rtol, atol, drag, initial_length, max_steps, formulation, gravity, length_ratio, mass_fraction, tether_mass_ratio
         As for :func:`deployment_map`.
+    eccentricity, true_anomaly_deg : float
+        The orbit and the release's true anomaly, as for :func:`deployment_map`.
 
     Returns
     -------
@@ -267,7 +284,8 @@ def deploy_attitudes(lp0, tension, pitch_deg, roll_deg, rtol=DEFAULT_RTOL, atol=
     lp0, tension = check_pair(lp0, tension)
     options = Options(rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps,
                       formulation=formulation, gravity=gravity, length_ratio=length_ratio,
-                      mass_fraction=mass_fraction, tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=None)
+                      mass_fraction=mass_fraction, tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=None,
+                      eccentricity=eccentricity, true_anomaly_deg=true_anomaly_deg)
     pitch_deg = check_array("pitch_deg", pitch_deg, -90.0, 90.0)
     roll_deg = check_array("roll_deg", roll_deg, -90.0, 90.0)
     check_same_length(("pitch_deg", "roll_deg"), pitch_deg, roll_deg)

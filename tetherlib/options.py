@@ -9,6 +9,7 @@ read off the value (:attr:`Options.kernel_model`, :meth:`Options.reduced_grid`),
 key (:attr:`Options.settings`).
 """
 
+import math
 from dataclasses import dataclass
 
 from ._validation import (
@@ -25,8 +26,9 @@ from ._validation import (
 )
 from ._environment import check_environment
 from .core.constants import INITIAL_LENGTH
-from .core.equations import EXACT, LINEAR, MASSIVE, SPHERICAL
+from .core.equations import ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL
 from .core.grid import attitude_angles, reduce_grid
+from .orbit import check_orbit, check_release_range
 
 DEFAULT_RTOL = 1e-8
 """Default relative tolerance (converged: see ``tests/test_convergence.py`` and the book)."""
@@ -87,6 +89,13 @@ class Options:
         Integrate the distinct trajectories of the grid only and fill the rest by symmetry.
     engine : {"cpu", "cuda"}
         Where the trajectories of a grid are integrated (:data:`ENGINES`); ``"cuda"`` must be usable here.
+    eccentricity : float
+        e in [0, 1) of the centre of mass's Keplerian orbit (0: the paper's circular orbit, bit for bit); e > 0
+        needs a massless tether and the Cartesian formulation, and with exact gravity ε < (1 − e)/2
+        (:mod:`tetherlib.orbit`).
+    true_anomaly_deg : float
+        ν₀, the true anomaly of the release measured from perigee, degrees in [−360, 360], kept in [0, 360);
+        only with e > 0.
     """
 
     rtol: float = DEFAULT_RTOL
@@ -102,6 +111,8 @@ class Options:
     step_deg: float | None = 5.0
     use_symmetry: bool = True
     engine: str = "cpu"
+    eccentricity: float = 0.0
+    true_anomaly_deg: float = 0.0
 
     def __post_init__(self):
         check_environment()
@@ -112,6 +123,7 @@ class Options:
                       formulation=check_choice("formulation", self.formulation, FORMULATIONS))
         values.update(_model(self.gravity, self.length_ratio, self.mass_fraction, self.tether_mass_ratio,
                              values["formulation"]))
+        values.update(_orbit(self.eccentricity, self.true_anomaly_deg, values))
         values["engine"] = check_choice("engine", self.engine, ENGINES)
         if values["engine"] == "cuda":
             from .core.cuda import check_cuda
@@ -130,14 +142,26 @@ class Options:
         return self.formulation == "cartesian"
 
     @property
+    def eccentric(self):
+        """Whether the centre of mass is on an eccentric orbit (e > 0)."""
+        return self.eccentricity > 0.0
+
+    @property
     def kernel_model(self):
         """The kernels' ``(model, length_ratio, mass_fraction, tether_mass)``
         (:func:`tetherlib.core.batch.deploy_many`); the paper's model gets ε = 0, f = ½, μ = 0, bit for bit."""
         if self.tether_mass_ratio:
             return MASSIVE, 0.0, float(self.mass_fraction), float(self.tether_mass_ratio)
         if self.length_ratio is None:
+            if self.eccentric:
+                return ECCENTRIC, 0.0, 0.5, 0.0
             return (LINEAR if self.cartesian else SPHERICAL), 0.0, 0.5, 0.0
-        return EXACT, float(self.length_ratio), float(self.mass_fraction), 0.0
+        return (ECCENTRIC_EXACT if self.eccentric else EXACT), float(self.length_ratio), float(self.mass_fraction), 0.0
+
+    @property
+    def kernel_orbit(self):
+        """The kernels' ``(eccentricity, anomaly)``: e and ν₀ in radians (both 0 on the circular orbit)."""
+        return float(self.eccentricity), math.radians(self.true_anomaly_deg)
 
     @property
     def fold(self):
@@ -153,6 +177,10 @@ class Options:
     def check_kernel_range(self, lp0, tension, names=None):
         """Raise a one-line ``ValueError`` unless the pairs (L̃′₀, T̃₀), with :attr:`drag`, lie in the range the
         integrator handles at :attr:`atol` (:func:`tetherlib._validation.check_kernel_range`)."""
+        if self.eccentric:
+            check_release_range(lp0, tension, self.drag, self.atol, *self.kernel_orbit,
+                                exact=self.length_ratio is not None, names=names)
+            return
         check_kernel_range(lp0, tension, self.drag, self.atol, names)
 
     @property
@@ -172,6 +200,8 @@ class Options:
             settings.update(engine=self.engine)
         if not self.use_symmetry:
             settings.update(use_symmetry=False)
+        if self.eccentric:
+            settings.update(eccentricity=self.eccentricity, true_anomaly_deg=self.true_anomaly_deg)
         return settings
 
 
@@ -204,6 +234,24 @@ def _model(gravity, length_ratio, mass_fraction, tether_mass_ratio, formulation)
         return dict(gravity="linear", length_ratio=None, mass_fraction=fraction, tether_mass_ratio=tether_mass_ratio)
     length_ratio, mass_fraction = _gravity(gravity, length_ratio, mass_fraction, formulation)
     return dict(gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction, tether_mass_ratio=0.0)
+
+
+def _orbit(eccentricity, true_anomaly_deg, model):
+    """The checked orbit of :class:`Options`, ``eccentricity`` and ``true_anomaly_deg`` (:func:`check_orbit`), against
+    the checked ``model`` (its formulation, tether mass and gravity): e > 0 is a model of a massless tether in
+    Cartesian form, and with exact gravity the tether must be shorter than half the perigee radius."""
+    eccentricity, true_anomaly_deg = check_orbit(eccentricity, true_anomaly_deg)
+    if eccentricity:
+        if model["tether_mass_ratio"]:
+            raise ValueError("eccentricity > 0 needs a massless tether (tether_mass_ratio = 0): the tether with mass "
+                             "is modelled on the circular orbit only")
+        if model["formulation"] != "cartesian":
+            raise ValueError(f"eccentricity > 0 needs formulation='cartesian', got {model['formulation']!r}")
+        if model["length_ratio"] is not None and model["length_ratio"] >= 0.5 * (1.0 - eccentricity):
+            raise ValueError(f"length_ratio must be in (0, {0.5 * (1.0 - eccentricity):.6g}) at eccentricity="
+                             f"{eccentricity:g} (L_f/a below half the perigee radius over a, (1 - e)/2), "
+                             f"got {model['length_ratio']!r}")
+    return dict(eccentricity=eccentricity, true_anomaly_deg=true_anomaly_deg)
 
 
 def _gravity(gravity, length_ratio, mass_fraction, formulation):

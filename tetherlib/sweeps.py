@@ -149,7 +149,7 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
           drag=0.0, initial_length=INITIAL_LENGTH, max_steps=DEFAULT_MAX_STEPS,
           formulation="cartesian", keep_maps=False, progress=True, cache=True, gravity="linear",
           length_ratio=None, mass_fraction=None, engine="cpu", scheduler=None, chunk_pairs=None,
-          scheduler_timeout=3.0, tether_mass_ratio=0.0):
+          scheduler_timeout=3.0, tether_mass_ratio=0.0, eccentricity=0.0, true_anomaly_deg=0.0):
     """AD and PFD for every pair of an outer grid of L̃′₀ × T̃₀ (Figs. 12–15).
 
     Parameters
@@ -163,6 +163,9 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     tether_mass_ratio : float
         μ = ρL_f/m̄ of a tether with mass, as for :func:`tetherlib.deployment_map` (0: massless; the
         cache key of a massless sweep is unchanged).
+    eccentricity, true_anomaly_deg : float
+        The centre of mass's orbit and the release's true anomaly, as for :func:`tetherlib.deployment_map`
+        (recorded in ``settings`` and the cache key only when e > 0: circular keys are unchanged).
     keep_maps : bool
         Also return every deployment map (memory: 8 bytes × pairs × IPs).
     progress : bool
@@ -195,7 +198,8 @@ def sweep(lp0_values, tension_values, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFA
     return compute_sweep(lp0_values, tension_values, Options(
         rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps, formulation=formulation,
         gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction,
-        tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=step_deg, engine=engine),
+        tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=step_deg, engine=engine, eccentricity=eccentricity,
+        true_anomaly_deg=true_anomaly_deg),
         keep_maps=keep_maps, progress=progress, cache=cache, scheduler=scheduler, chunk_pairs=chunk_pairs,
         scheduler_timeout=scheduler_timeout)
 

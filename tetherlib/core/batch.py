@@ -26,7 +26,7 @@ from numba.extending import is_jitted
 from numba.types import Array, float64, int8, int64, none
 
 from . import stepper
-from .equations import EXACT, LINEAR, MASSIVE, SPHERICAL
+from .equations import ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL
 from .kernel import (FLOATS, STATES, cached_njit, first_call, is_kernel, kernel, make_kernel, python_function,
                      uncompiled)
 from .rebuild import global_names, rebuild
@@ -45,15 +45,16 @@ _IN, _IN_INDEX = Array(float64, 1, "C", readonly=True), Array(int64, 1, "C", rea
 
 
 @kernel(none(int64, _IN, _IN, _IN, _IN_INDEX, _IN, _IN, float64, float64, float64, int64, int64, float64, float64,
-             float64, int64, FLOATS, STATES, FLOATS, Array(int8, 1, "C"), Array(int64, 1, "C"), FLOATS, STATES))
+             float64, float64, float64, int64, FLOATS, STATES, FLOATS, Array(int8, 1, "C"), Array(int64, 1, "C"),
+             FLOATS, STATES))
 def deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol, max_steps,
-               model, length_ratio, mass_fraction, tether_mass, event_checks, no_times, no_states,
-               final_length, outcome, steps, final_time, end_state):
+               model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks, no_times,
+               no_states, final_length, outcome, steps, final_time, end_state):
     """Trajectory ``k`` of :func:`deploy_many`: its loop body, and one GPU thread of the CUDA engine."""
     p = task_parameter[k]
     result = deploy(lp0[p], tension[p], drag[p], task_pitch[k], task_roll[k], initial_length,
                     rtol, atol, math.inf, max_steps, model, length_ratio, mass_fraction, tether_mass,
-                    event_checks, no_times, no_states)
+                    eccentricity, anomaly, event_checks, no_times, no_states)
     final_length[k] = result[0]
     outcome[k] = result[1]
     steps[k] = result[2]
@@ -64,8 +65,8 @@ def deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, ini
 
 @njit(nogil=True)  # not cached: maps run its copies of deploy_range_for
 def deploy_range(first, stride, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                 rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks,
-                 no_times, no_states, final_length, outcome, steps, final_time, end_state):
+                 rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly,
+                 event_checks, no_times, no_states, final_length, outcome, steps, final_time, end_state):
     """Trajectories ``first, first + stride, …`` of :func:`deploy_many` (same arguments), without the GIL.
 
     ``no_times``, ``no_states``: empty arrays, shapes (0,) and (0, 6), for :func:`~tetherlib.core.stepper.deploy`'s
@@ -73,11 +74,12 @@ def deploy_range(first, stride, lp0, tension, drag, task_parameter, task_pitch, 
     """
     for k in range(first, task_parameter.shape[0], stride):
         deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
-                   max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks, no_times, no_states,
-                   final_length, outcome, steps, final_time, end_state)
+                   max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks,
+                   no_times, no_states, final_length, outcome, steps, final_time, end_state)
 
 
-MODEL_NAMES = {SPHERICAL: "spherical", LINEAR: "linear", EXACT: "exact", MASSIVE: "massive"}
+MODEL_NAMES = {SPHERICAL: "spherical", LINEAR: "linear", EXACT: "exact", MASSIVE: "massive", ECCENTRIC: "eccentric",
+               ECCENTRIC_EXACT: "eccentric_exact"}
 """Model code → the suffix of its compiled functions' names (and of their files in numba's cache)."""
 
 _by_model = {}
@@ -150,22 +152,23 @@ def thread_count():
 
 
 def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks,
-                final_length, outcome, steps, final_time, end_state):
+                rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly,
+                event_checks, final_length, outcome, steps, final_time, end_state):
     """Integrate many independent deployments on :func:`thread_count` threads.
 
     Trajectory ``k`` uses parameter set ``task_parameter[k]`` (an index into
     ``lp0``, ``tension``, ``drag``) and the IP ``(task_pitch[k], task_roll[k])`` in
     radians; results go to ``final_length[k]``, ``outcome[k]``, ``steps[k]``, the time of the
-    terminal event to ``final_time[k]`` and the Cartesian state there to ``end_state[k, :]``.  ``model``,
-    ``length_ratio``, ``mass_fraction``, ``tether_mass`` select the equations and ``event_checks`` is 0 for the
-    library's event search (see :func:`tetherlib.core.stepper.deploy`).  Arrays must be contiguous, of float64
+    terminal event to ``final_time[k]`` and the Cartesian state there to ``end_state[k, :]`` (in the integrated
+    variable: ν − ν₀ and d/dν for the eccentric models).  ``model``, ``length_ratio``, ``mass_fraction``,
+    ``tether_mass``, ``eccentricity`` and ``anomaly`` (ν₀, rad) select the equations and ``event_checks`` is 0 for
+    the library's event search (see :func:`tetherlib.core.stepper.deploy`).  Arrays must be contiguous, of float64
     (``task_parameter`` int64, ``outcome`` int8, ``steps`` int64).
     """
     count = task_parameter.shape[0]
     arguments = (lp0, tension, drag, task_parameter, task_pitch, task_roll, float(initial_length), float(rtol),
                  float(atol), int(max_steps), int(model), float(length_ratio), float(mass_fraction),
-                 float(tether_mass), int(event_checks), np.empty(0), np.empty((0, 6)), final_length, outcome, steps,
+                 float(tether_mass), float(eccentricity), float(anomaly), int(event_checks), np.empty(0), np.empty((0, 6)), final_length, outcome, steps,
                  final_time, end_state)
     deploy_range = deploy_range_for(int(model))
     if uncompiled(deploy_range):

@@ -93,14 +93,14 @@ cuda = None
 
 
 def _deploy_many_kernel(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
-                        max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks, no_times, no_states,
-                        final_length, outcome, steps, final_time, end_state):
+                        max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks,
+                        no_times, no_states, final_length, outcome, steps, final_time, end_state):
     """Thread ``k`` integrates trajectory ``k``: :func:`tetherlib.core.batch.deploy_one`, ``deploy_many``'s loop body."""
     k = cuda.grid(1)
     if k < task_parameter.shape[0]:
         deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
-                   max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks, no_times, no_states,
-                   final_length, outcome, steps, final_time, end_state)
+                   max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks,
+                   no_times, no_states, final_length, outcome, steps, final_time, end_state)
 
 
 def _kernel():
@@ -118,8 +118,8 @@ def _on_device(cuda, array):
 
 
 def deploy_many_cuda(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                     rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, event_checks,
-                     final_length, outcome, steps, final_time, end_state):
+                     rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly,
+                     event_checks, final_length, outcome, steps, final_time, end_state):
     """:func:`tetherlib.core.batch.deploy_many` on the GPU: same arguments, same outputs (filled in place).
 
     Any array may also be a numba device array: inputs are then not copied, and device outputs are
@@ -139,7 +139,7 @@ def deploy_many_cuda(lp0, tension, drag, task_parameter, task_pitch, task_roll, 
     blocks = (count + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
     kernel[blocks, THREADS_PER_BLOCK](*inputs, float(initial_length), float(rtol), float(atol), int(max_steps),
                                       int(model), float(length_ratio), float(mass_fraction), float(tether_mass),
-                                      int(event_checks),
+                                      float(eccentricity), float(anomaly), int(event_checks),
                                       no_times, no_states, *outputs)
     for host, result in zip(hosts, outputs):
         if result is not host:

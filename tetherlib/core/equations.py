@@ -26,8 +26,23 @@ Two equivalent forms of the same model are provided:
   the +e end) and straight between the bodies (a rod of growing length); the mass fraction
   f = m_A/(m_A + m_B) of the dry bodies enters too.
 
+* :func:`rhs_eccentric`, :func:`rhs_eccentric_exact` — beyond the paper: the centre of mass on a
+  Keplerian ellipse of eccentricity e, in the frame that turns with its radius vector (x up along
+  it, z the orbit normal, y = z × x), with the true anomaly ν as the independent variable
+  (′ = d/dν; Lawden's form of the Tschauner–Hempel equations), linear or exact gravity.  With
+  k = 1 + e cos ν and q = 2e sin ν/k,
+
+      x″ = q (x′ − y) + 2y′ + x + 2x/k − P x,
+      y″ = q (y′ + x) − 2x′ + y − y/k − P y,
+      z″ = q z′ − z/k − P z,          P = [T̃₀ (1 − e²)³/k⁴ + k̃ L′²]/L,
+
+  the tension T̃₀ in units of the mean motion n (t̃ = nt, so that e = 0 is :func:`rhs_cartesian`);
+  :mod:`tetherlib.orbit` converts L̃′₀, times and rates between t̃ and ν.  The book's chapter 14
+  derives them.
+
 The stepper selects one by an integer model code: :data:`SPHERICAL` (Eqs. 4–6),
-:data:`LINEAR` (Cartesian, linear gravity), :data:`EXACT` or :data:`MASSIVE`.
+:data:`LINEAR` (Cartesian, linear gravity), :data:`EXACT`, :data:`MASSIVE`, :data:`ECCENTRIC` or
+:data:`ECCENTRIC_EXACT`; the circular models ignore the independent variable.
 
 Kernels here are float-only numba functions on tuples: no arrays, no heap
 allocation, no Python objects, so that they compile unchanged as GPU device
@@ -52,6 +67,11 @@ EXACT = 2
 """Model code: inverse-square gravity on each end body, :func:`rhs_exact`."""
 MASSIVE = 3
 """Model code: linear gravity, a straight tether with mass paid out of body A, :func:`rhs_massive`."""
+ECCENTRIC = 4
+"""Model code: linear gravity about a Keplerian ellipse, true anomaly as the independent variable, :func:`rhs_eccentric`."""
+ECCENTRIC_EXACT = 5
+"""Model code: inverse-square gravity on each end body, the centre of mass on a Keplerian ellipse,
+:func:`rhs_eccentric_exact`."""
 
 # Below this |cos φ| the tether is along the orbit normal to within rounding:
 # cos(float(π/2)) = 6.1e-17 is the float's distance from π/2, not physics.
@@ -303,3 +323,77 @@ def massive_energy(state, tension, tether_mass, mass_fraction):
     rod = tether_mass * length
     inertia = (mass_a * mass_b + (mass_a + mass_b) * rod / 3.0 + rod * rod / 12.0) / total  # J/L²
     return kinetic - 0.5 * inertia * (3.0 * x * x - z * z) + tension * length
+
+
+@kernel(STATE(STATE, float64, float64, float64, float64))
+def rhs_eccentric(state, anomaly, tension, drag, eccentricity):
+    """Right-hand side with the centre of mass on a Keplerian ellipse, linear (Hill) gravity, ′ = d/dν.
+
+    State ``(x, y, z, x′, y′, z′)`` in the frame turning with the centre of mass's radius vector, lengths in
+    L_f, derivatives with respect to the true anomaly ν.  The inertial tidal acceleration (μ/R³)(2x, −y, −z),
+    the frame's Coriolis, Euler and centrifugal terms at the rate ν̇, and the tension, all divided by ν̇²
+    (μ/R³ = ν̇²/k and ν̈/ν̇² = −2e sin ν/k on the ellipse, k = 1 + e cos ν):
+
+        r″ = q (r′ + ẑ × r)_⊥ + (2y′ + x + 2x/k, −2x′ + y − y/k, −z/k) − P r,     q = 2e sin ν/k,
+
+    where (r′ + ẑ × r)_⊥ stands for (x′ − y, y′ + x, z′) and P = [T̃₀ (1 − e²)³/k⁴ + k̃ L′²]/L: the tension
+    per reduced mass in units of the mean motion n, T̃₀ = T₀/(m̄ L_f n²), over (ν̇/n)² = k⁴/(1 − e²)³ (the
+    speed term is the same in either variable, k̃ (dL/dt̃)²/(ν̇/n)² = k̃ L′²).  e = 0 is
+    :func:`rhs_cartesian`.
+
+    Parameters
+    ----------
+    state : tuple of 6 floats
+        Position and its ν-derivative.
+    anomaly : float
+        The true anomaly ν of the centre of mass, rad.
+    tension, drag : float
+        T̃₀ (mean-motion units) and k̃, as :func:`rhs_cartesian`.
+    eccentricity : float
+        e in [0, 1).
+    """
+    x, y, z, vx, vy, vz = state
+    length = math.sqrt(x * x + y * y + z * z)
+    length_rate = (x * vx + y * vy + z * vz) / length
+    inverse_k = 1.0 / (1.0 + eccentricity * math.cos(anomaly))
+    turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
+    latus = (1.0 - eccentricity) * (1.0 + eccentricity)  # 1 − e², without cancellation near e = 1
+    rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)  # (n/ν̇)²
+    pull = (tension * rate_sq + drag * length_rate * length_rate) / length
+    return (vx, vy, vz,
+            turn * (vx - y) + 2.0 * vy + x + 2.0 * x * inverse_k - pull * x,
+            turn * (vy + x) - 2.0 * vx + y - y * inverse_k - pull * y,
+            turn * vz - z * inverse_k - pull * z)
+
+
+@kernel(STATE(STATE, float64, float64, float64, float64, float64, float64))
+def rhs_eccentric_exact(state, anomaly, tension, drag, eccentricity, length_ratio, mass_fraction):
+    """Right-hand side with each end body in inverse-square gravity, the centre of mass on a Keplerian ellipse.
+
+    As :func:`rhs_eccentric`, with the tidal term replaced by the end bodies' own gravity as in
+    :func:`rhs_exact`: ε = ``length_ratio`` = L_f/a (a the semi-major axis; L_f/(R_e + h) when e = 0),
+    the centre of mass at R = (1 − e²)/(ε k) (lengths in L_f), body A (fraction f = ``mass_fraction``, the
+    +e end) at R x̂ + (1 − f) r, B at R x̂ − f r.  With d(u) = |x̂ + u|⁻³ − 1 (no cancellation) and
+    μ/R³ = ν̇²/k, the gravity terms over ν̇² are −[r + R x̂ (d_A − d_B) + (ρ_A d_A − ρ_B d_B)]/k; the frame
+    adds q (x′ − y, y′ + x, z′) + (2y′ + x, −2x′ + y, 0).  ε → 0 gives :func:`rhs_eccentric`, e = 0
+    :func:`rhs_exact`.
+    """
+    x, y, z, vx, vy, vz = state
+    length = math.sqrt(x * x + y * y + z * z)
+    length_rate = (x * vx + y * vy + z * vz) / length
+    inverse_k = 1.0 / (1.0 + eccentricity * math.cos(anomaly))
+    turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
+    latus = (1.0 - eccentricity) * (1.0 + eccentricity)
+    rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)
+    pull = (tension * rate_sq + drag * length_rate * length_rate) / length
+    scale = length_ratio / (latus * inverse_k)  # 1/R
+    a_share = (1.0 - mass_fraction) * scale  # ρ_A/R = (1 − f) r/R
+    b_share = -mass_fraction * scale         # ρ_B/R = −f r/R
+    d_a = _inverse_cube_excess(a_share * x, a_share * y, a_share * z)
+    d_b = _inverse_cube_excess(b_share * x, b_share * y, b_share * z)
+    radial = (d_a - d_b) / scale
+    spread = ((1.0 - mass_fraction) * d_a + mass_fraction * d_b) * inverse_k
+    return (vx, vy, vz,
+            turn * (vx - y) + 2.0 * vy + x - (x + radial) * inverse_k - spread * x - pull * x,
+            turn * (vy + x) - 2.0 * vx + y - y * inverse_k - spread * y - pull * y,
+            turn * vz - z * inverse_k - spread * z - pull * z)

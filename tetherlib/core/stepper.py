@@ -24,8 +24,8 @@ import math
 
 from numba.types import Tuple, boolean, float64, int64
 
-from .equations import (EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical, rhs, rhs_cartesian, rhs_exact,
-                        rhs_massive)
+from .equations import (ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical, rhs,
+                        rhs_cartesian, rhs_eccentric, rhs_eccentric_exact, rhs_exact, rhs_massive)
 from .kernel import DENSE, FLOATS, STATE, STATES, kernel
 
 # Compile time: numba's cost grows with the statements it types and lowers.  The stepper's
@@ -68,43 +68,65 @@ ERROR_EXPONENT = -1.0 / 5.0
 ROOT_ITERATIONS = 100
 
 
-@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
-def _f(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
+RHS = STATE(STATE, float64, float64, float64, int64, float64, float64, float64, float64, float64)
+"""The signature of ``_f``: (state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass,
+eccentricity, anomaly) → derivative."""
+
+
+@kernel(RHS)
+def _f(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
     """The right-hand side of model ``model`` (:data:`~tetherlib.core.equations.SPHERICAL`, ``LINEAR``, ``EXACT``,
-    ``MASSIVE``)."""
+    ``MASSIVE``, ``ECCENTRIC``, ``ECCENTRIC_EXACT``) at the independent variable ``t``: t̃ for the circular models
+    (which do not depend on it), ν − ν₀ for the eccentric ones (``anomaly`` = ν₀, rad)."""
     if model == MASSIVE:
         return rhs_massive(state, tension, drag, tether_mass, mass_fraction)
     if model == EXACT:
         return rhs_exact(state, tension, drag, length_ratio, mass_fraction)
     if model == SPHERICAL:
         return rhs(state, tension, drag)
+    if model == ECCENTRIC:
+        return rhs_eccentric(state, anomaly + t, tension, drag, eccentricity)
+    if model == ECCENTRIC_EXACT:
+        return rhs_eccentric_exact(state, anomaly + t, tension, drag, eccentricity, length_ratio, mass_fraction)
     return rhs_cartesian(state, tension, drag)
 
 
 # The same, one model each: the per-model steppers of :func:`tetherlib.core.batch.deploy_range_for` call one of
 # these where :func:`deploy` calls ``_f``, so that their model is a compile-time constant (no branch at every
 # stage, and a cold start compiles only the model in use).
-@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
-def _f_spherical(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
+@kernel(RHS)
+def _f_spherical(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
     return rhs(state, tension, drag)
 
 
-@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
-def _f_linear(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
+@kernel(RHS)
+def _f_linear(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
     return rhs_cartesian(state, tension, drag)
 
 
-@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
-def _f_exact(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
+@kernel(RHS)
+def _f_exact(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
     return rhs_exact(state, tension, drag, length_ratio, mass_fraction)
 
 
-@kernel(STATE(STATE, float64, float64, int64, float64, float64, float64))
-def _f_massive(state, tension, drag, model, length_ratio, mass_fraction, tether_mass):
+@kernel(RHS)
+def _f_massive(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
     return rhs_massive(state, tension, drag, tether_mass, mass_fraction)
 
 
-RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MASSIVE: _f_massive}
+@kernel(RHS)
+def _f_eccentric(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
+    return rhs_eccentric(state, anomaly + t, tension, drag, eccentricity)
+
+
+@kernel(RHS)
+def _f_eccentric_exact(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity,
+                       anomaly):
+    return rhs_eccentric_exact(state, anomaly + t, tension, drag, eccentricity, length_ratio, mass_fraction)
+
+
+RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MASSIVE: _f_massive,
+                ECCENTRIC: _f_eccentric, ECCENTRIC_EXACT: _f_eccentric_exact}
 """Model code → the right-hand side of that model alone, with ``_f``'s arguments."""
 
 
@@ -154,14 +176,15 @@ def _all_finite(a, b):
     return finite
 
 
-@kernel(float64(STATE, STATE, float64, float64, float64, float64, int64, float64, float64, float64))
+@kernel(float64(STATE, STATE, float64, float64, float64, float64, int64, float64, float64, float64, float64, float64))
 def initial_step(state, derivative, tension, drag, rtol, atol, model, length_ratio, mass_fraction,
-                 tether_mass):
-    """Hairer's starting step size for a 5(4) pair (as SciPy's ``select_initial_step``)."""
+                 tether_mass, eccentricity, anomaly):
+    """Hairer's starting step size for a 5(4) pair (as SciPy's ``select_initial_step``), from t = 0."""
     d0 = _rms_norm(state, state, state, rtol, atol)
     d1 = _rms_norm(derivative, state, state, rtol, atol)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    probe = _f(_plus_times(state, h0, derivative), tension, drag, model, length_ratio, mass_fraction, tether_mass)
+    probe = _f(_plus_times(state, h0, derivative), h0, tension, drag, model, length_ratio, mass_fraction, tether_mass,
+               eccentricity, anomaly)
     d2 = _rms_norm(_plus_times(probe, -1.0, derivative), state, state, rtol, atol) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = _max(1e-6, h0 * 1e-3)
@@ -306,15 +329,17 @@ def _record(times_out, states_out, row, t, state):
 
 @kernel(Tuple((float64, int64, int64, float64, int64, STATE))(
     float64, float64, float64, float64, float64, float64, float64, float64, float64, int64, int64, float64, float64,
-    float64, int64, FLOATS, STATES))
+    float64, float64, float64, int64, FLOATS, STATES))
 def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step, max_steps,
-           model, length_ratio, mass_fraction, tether_mass, event_checks, times_out, states_out):
+           model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks, times_out,
+           states_out):
     """Integrate one deployment from rest in the orbital frame until a terminal event.
 
     Parameters
     ----------
     lp0, tension, drag : float
-        L̃′₀, T̃₀ and k̃ (Eq. 7; k̃ = 0 is the paper's model).
+        L̃′₀, T̃₀ and k̃ (Eq. 7; k̃ = 0 is the paper's model).  For the eccentric models ``lp0`` is dL̃/dν at
+        the release and T̃₀ is in units of the mean motion (:func:`tetherlib.orbit.release_speed`).
     pitch, roll : float
         Initial position θ₀, φ₀, rad.
     initial_length : float
@@ -322,7 +347,7 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     rtol, atol : float
         Relative and absolute error tolerances.
     max_step : float
-        Largest step size allowed (``math.inf`` for none).
+        Largest step size allowed in the independent variable (``math.inf`` for none).
     max_steps : int
         Largest number of step attempts before the run is declared failed.
     model : int
@@ -330,17 +355,23 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         :func:`~tetherlib.core.equations.rhs`; ``LINEAR`` (1): the same model in Cartesian form,
         :func:`~tetherlib.core.equations.rhs_cartesian`; ``EXACT`` (2): inverse-square gravity on
         each end body, :func:`~tetherlib.core.equations.rhs_exact` (Cartesian); ``MASSIVE`` (3): a
-        straight tether with mass, :func:`~tetherlib.core.equations.rhs_massive` (Cartesian).
+        straight tether with mass, :func:`~tetherlib.core.equations.rhs_massive` (Cartesian); ``ECCENTRIC`` (4)
+        and ``ECCENTRIC_EXACT`` (5): the centre of mass on a Keplerian ellipse, linear or exact gravity,
+        :func:`~tetherlib.core.equations.rhs_eccentric`, :func:`~tetherlib.core.equations.rhs_eccentric_exact`
+        (Cartesian), integrated in the true anomaly: the independent variable is ν − ν₀ and ′ = d/dν.
     length_ratio, mass_fraction : float
-        ε = L_f/(R_e + h) (``EXACT`` only) and m_A/(m_A + m_B) (``EXACT`` and ``MASSIVE``; ignored otherwise).
+        ε = L_f/(R_e + h) (``EXACT``; L_f/a for ``ECCENTRIC_EXACT``) and m_A/(m_A + m_B) (``EXACT``,
+        ``ECCENTRIC_EXACT`` and ``MASSIVE``; ignored otherwise).
     tether_mass : float
         μ = ρL_f/m̄ of ``MASSIVE`` (ignored otherwise).
+    eccentricity, anomaly : float
+        e and the true anomaly ν₀ at release, rad, of the eccentric models (ignored otherwise).
     event_checks : int
         0 (the library): every step is searched for the stop, including a dip of L′ below 0
         inside the step.  n ≥ 1: emulate a detector that checks the sign of L′ only at n
         equally spaced points of each step (1: the step ends, as ``ode45``).
     times_out, states_out : float arrays, shapes (n,) and (n, 6)
-        Where accepted steps are written, in the integrated form (n = 0 records nothing).
+        Where accepted steps are written, in the integrated form and variable (n = 0 records nothing).
 
     Returns
     -------
@@ -351,7 +382,7 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     accepted : int
         Number of accepted steps.
     final_time : float
-        t̃ at the event.
+        The independent variable at the event: t̃, or ν − ν₀ for the eccentric models.
     recorded : int
         Number of rows written to ``times_out``/``states_out``.
     end_state : tuple of 6 floats
@@ -362,30 +393,31 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
     y = (initial_length, lp0, pitch, 0.0, roll, 0.0)
     if cartesian:
         y = cartesian_from_spherical(y)
-    k1 = _f(y, tension, drag, model, length_ratio, mass_fraction, tether_mass)
+    k1 = _f(y, 0.0, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
     t = 0.0
     recorded = _record(times_out, states_out, 0, t, y)
-    h = _min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass),
-             max_step)
+    h = _min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass,
+                          eccentricity, anomaly), max_step)
     accepted = 0
     rejected_last = False
     for _ in range(max_steps):
         if h <= 10.0 * 2.220446049250313e-16 * _max(abs(t), 1e-300) or not math.isfinite(h):
             break
         # The stages: y + h Σ_j a_ij k_j, the sum in the order of the tableau's row.
-        k2 = _f(_plus_times(y, h * A21, k1), tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        k3 = _f(_plus_times(y, h, _plus_times(_times(A31, k1), A32, k2)),
-                tension, drag, model, length_ratio, mass_fraction, tether_mass)
-        k4 = _f(_plus_times(y, h, _plus_times(_plus_times(_times(A41, k1), A42, k2), A43, k3)),
-                tension, drag, model, length_ratio, mass_fraction, tether_mass)
+        k2 = _f(_plus_times(y, h * A21, k1), t + C2 * h, tension, drag, model, length_ratio, mass_fraction,
+                tether_mass, eccentricity, anomaly)
+        k3 = _f(_plus_times(y, h, _plus_times(_times(A31, k1), A32, k2)), t + C3 * h,
+                tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+        k4 = _f(_plus_times(y, h, _plus_times(_plus_times(_times(A41, k1), A42, k2), A43, k3)), t + C4 * h,
+                tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
         k5 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_times(A51, k1), A52, k2), A53, k3), A54, k4)),
-                tension, drag, model, length_ratio, mass_fraction, tether_mass)
+                t + C5 * h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
         k6 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(A61, k1), A62, k2), A63, k3),
                                                           A64, k4), A65, k5)),
-                tension, drag, model, length_ratio, mass_fraction, tether_mass)
+                t + h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
         y_new = _plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(B1, k1), B3, k3), B4, k4),
                                                           B5, k5), B6, k6))
-        k7 = _f(y_new, tension, drag, model, length_ratio, mass_fraction, tether_mass)
+        k7 = _f(y_new, t + h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
         # The rms norm of the error estimate h Σ E_i k_i, scaled by atol + rtol max(|y|, |y_new|).
         error = _times(h, _plus_times(_plus_times(_plus_times(_plus_times(_plus_times(_times(E1, k1), E3, k3), E4, k4),
                                                                           E5, k5), E6, k6), E7, k7))
