@@ -40,6 +40,7 @@ from .parameters import (
     to_nondimensional,
     to_nondimensional_drag,
 )
+from .orbit import PERIGEE_ALTITUDE_MIN_M, check_perigee, eccentricity_of, semi_major_altitude_m
 from .report import format_design, format_map, format_sweep, map_report, strict_json, undefined_reasons
 
 DESCRIPTION = """\
@@ -60,7 +61,10 @@ examples:
   tetherlib predict --altitude-km 1200 --length-km 2.85 --tension-mN 100 --mass-kg 17.5 --speed-mps 5
   tetherlib predict --altitude-km 1200 --length-km 100 --tension-mN 100 --speed-mps 5 \
       --gravity exact --mass-a-kg 57.9 --mass-b-kg 12.1
+  tetherlib predict --perigee-km 500 --apogee-km 1900 --true-anomaly-deg 180 --length-km 2.85 \
+      --tension-mN 100 --mass-kg 17.5 --speed-mps 5
   tetherlib map --lp0 1.8332 --tension 2.1891 --json
+  tetherlib map --lp0 1.8332 --tension 2.1891 --eccentricity 0.05 --true-anomaly-deg 90
   tetherlib sweep --lp0 0.2:22:101:log --tension 0.1:220:101:log --out maps.npz
   tetherlib sweep --lp0 0.2:22:101:log --tension 0.1:220:101:log --out maps.npz --scheduler local:2
   tetherlib design --altitude-km 1200 --length-km 3 --tension-mN 50:200 --speed-mps 3:6 \\
@@ -132,8 +136,35 @@ def _options(args, **model):
                    formulation=args.formulation, engine=args.engine, **model)
 
 
+def _add_orbit_options(parser, dimensional=False):
+    """--eccentricity and --true-anomaly-deg (map, sweep, predict); predict also takes the orbit by its apsides."""
+    where = " (with --altitude-km: the perigee altitude)" if dimensional else ""
+    parser.add_argument("--eccentricity", type=float, metavar="E",
+                        help=f"eccentricity of the centre of mass's orbit, in [0, 1) (default 0: circular){where}; "
+                             "L'0, T0 and times are then in units of the mean motion")
+    parser.add_argument("--true-anomaly-deg", type=float, metavar="DEG",
+                        help="true anomaly of the release on an eccentric orbit, degrees from perigee "
+                             "(default 0: at perigee; 180: at apogee)")
+    if dimensional:
+        parser.add_argument("--perigee-km", type=float, metavar="KM",
+                            help=f"perigee altitude, km (>= {PERIGEE_ALTITUDE_MIN_M / 1e3:g}), with --apogee-km: the "
+                                 "orbit by its apsides, instead of --altitude-km and --eccentricity")
+        parser.add_argument("--apogee-km", type=float, metavar="KM",
+                            help="apogee altitude, km (>= the perigee's), with --perigee-km")
+
+
+def _orbit_options(args):
+    """The ``eccentricity`` and ``true_anomaly_deg`` of a command (none for a circular orbit, the defaults)."""
+    orbit = {}
+    if args.eccentricity is not None:
+        orbit["eccentricity"] = args.eccentricity
+    if args.true_anomaly_deg is not None:
+        orbit["true_anomaly_deg"] = args.true_anomaly_deg
+    return orbit
+
+
 def _run_map(args):
-    options = _options(args, drag=args.drag, tether_mass_ratio=args.tether_mass_ratio or 0.0)
+    options = _options(args, drag=args.drag, tether_mass_ratio=args.tether_mass_ratio or 0.0, **_orbit_options(args))
     return map_report(compute_map(args.lp0, args.tension, options), args.step_deg)
 
 
@@ -175,11 +206,46 @@ def _body_masses(args):
     return None
 
 
+def _predict_orbit(args):
+    """(perigee altitude in km, eccentricity, the altitude in km whose circular rate is the mean motion, the orbit's
+    report or None) of ``predict``: --altitude-km (and --eccentricity), or --perigee-km with --apogee-km.
+
+    A circular orbit is as it always was (its altitude checked as the paper's, >= 0); an eccentric one must keep its
+    perigee above the atmosphere (:data:`tetherlib.orbit.PERIGEE_ALTITUDE_MIN_M`).
+    """
+    apsides = (args.perigee_km, args.apogee_km)
+    if (apsides[0] is None) != (apsides[1] is None):
+        raise ValueError("--perigee-km and --apogee-km go together")
+    if (args.altitude_km is None) == (apsides[0] is None):
+        raise ValueError("give --altitude-km (with --eccentricity for an eccentric orbit: the perigee altitude), "
+                         "or --perigee-km with --apogee-km")
+    if apsides[0] is not None:
+        if args.eccentricity is not None:
+            raise ValueError("--eccentricity goes with --altitude-km; --perigee-km and --apogee-km give it already")
+        perigee_km = check_perigee(apsides[0], "--perigee-km", unit="km")
+        apogee_km = check_altitude(apsides[1], "--apogee-km", unit="km")
+        if apogee_km < perigee_km:
+            raise ValueError(f"--apogee-km must be at least --perigee-km ({perigee_km:g}), got {apogee_km!r}")
+        eccentricity = eccentricity_of(perigee_km * 1e3, apogee_km * 1e3)
+    else:
+        perigee_km = check_altitude(args.altitude_km, "--altitude-km", unit="km")
+        eccentricity = check_number("--eccentricity", 0.0 if args.eccentricity is None else args.eccentricity,
+                                    0.0, 1.0, high_open=True)
+        if eccentricity == 0.0:
+            return perigee_km, 0.0, perigee_km, None
+        check_perigee(perigee_km, "--altitude-km (the perigee altitude)", unit="km")
+    mean_km = semi_major_altitude_m(perigee_km * 1e3, eccentricity) / 1e3
+    apogee_km = (2.0 * mean_km - perigee_km) if eccentricity else perigee_km
+    check_altitude(mean_km, "the orbit's semi-major axis less the Earth radius", unit="km")
+    return perigee_km, eccentricity, mean_km, {"eccentricity": eccentricity, "perigee_km": perigee_km,
+                                               "apogee_km": apogee_km, "semi_major_altitude_km": mean_km}
+
+
 def _run_predict(args):
     bodies = _body_masses(args)
     # Check in the units the user typed, so that the message names the option.
-    check_altitude(args.altitude_km, "--altitude-km", unit="km")
-    check_tether_length(args.altitude_km, check_positive("--length-km", args.length_km), "--length-km",
+    perigee_km, eccentricity, mean_km, orbit_report = _predict_orbit(args)
+    check_tether_length(perigee_km, check_positive("--length-km", args.length_km), "--length-km",
                         unit="km")
     check_nonnegative("--tension-mN", args.tension_mN)
     check_positive("--speed-mps", args.speed_mps)
@@ -188,24 +254,36 @@ def _run_predict(args):
     length_m = args.length_km * 1e3
     gravity = {}
     if args.gravity == "exact":
-        gravity = dict(gravity="exact", length_ratio=length_ratio(args.altitude_km * 1e3, length_m),
+        gravity = dict(gravity="exact", length_ratio=length_ratio(mean_km * 1e3, length_m),
                        mass_fraction=mass_fraction(*bodies))
-    lp0, tension = to_nondimensional(args.altitude_km * 1e3, length_m, args.tension_mN * 1e-3, mass,
-                                     args.speed_mps)
+    # On an ellipse Eq. (7) takes the mean motion n for Omega: the rate of a circular orbit of radius a.
+    lp0, tension = to_nondimensional(mean_km * 1e3, length_m, args.tension_mN * 1e-3, mass, args.speed_mps)
     tether = _tether_mass_kg(args, mass, bodies)
-    options = _options(args, drag=to_nondimensional_drag(args.drag_kgpm, length_m, mass), **gravity, **tether)
+    orbit = {}
+    if eccentricity:
+        orbit = {"eccentricity": eccentricity, "true_anomaly_deg": args.true_anomaly_deg or 0.0}
+    elif args.true_anomaly_deg is not None:
+        orbit = {"true_anomaly_deg": args.true_anomaly_deg}  # the library says why it does not apply
+    options = _options(args, drag=to_nondimensional_drag(args.drag_kgpm, length_m, mass), **gravity, **tether,
+                       **orbit)
+    where = "--altitude-km" if args.altitude_km is not None else "--perigee-km and --apogee-km"
     options.check_kernel_range(lp0, tension, names={
-        "lp0": "L'0 from --speed-mps, --length-km and --altitude-km",
-        "tension": "T0 from --tension-mN, the mass, --length-km and --altitude-km",
+        "lp0": f"L'0 from --speed-mps, --length-km and {where}",
+        "tension": f"T0 from --tension-mN, the mass, --length-km and {where}",
         "drag": "k from --drag-kgpm, --length-km and the mass"})
     result = compute_map(lp0, tension, options)
     report = map_report(result, args.step_deg)
     report["gravity"] = {"model": args.gravity, **{k: v for k, v in gravity.items() if k != "gravity"}}
-    minutes = 2 * math.pi / orbital_rate(args.altitude_km * 1e3) / 60.0
+    minutes = 2 * math.pi / orbital_rate(mean_km * 1e3) / 60.0  # the orbital period
     report["duration_min"] = {key: value * minutes for key, value in report["duration_orbits"].items()}
     report["inputs"] = {"altitude_km": args.altitude_km, "length_km": args.length_km,
                         "tension_mN": args.tension_mN, "effective_mass_kg": mass,
                         "speed_mps": args.speed_mps, "drag_kgpm": args.drag_kgpm}
+    if orbit_report is not None:
+        report.setdefault("orbit", {}).update(orbit_report)
+        if args.altitude_km is None:
+            del report["inputs"]["altitude_km"]
+            report["inputs"].update(perigee_km=args.perigee_km, apogee_km=args.apogee_km)
     if tether:
         report["tether_mass_ratio"] = tether["tether_mass_ratio"]
         report["inputs"]["tether_mass_kg"] = args.tether_mass_kg
@@ -218,7 +296,7 @@ def _run_sweep(args):
     from .sweeps import compute_sweep
 
     check_output_path("--out", args.out)  # before the work, not after it
-    options = _options(args, drag=args.drag, tether_mass_ratio=args.tether_mass_ratio or 0.0)
+    options = _options(args, drag=args.drag, tether_mass_ratio=args.tether_mass_ratio or 0.0, **_orbit_options(args))
     result = compute_sweep(args.lp0, args.tension, options, progress=not args.quiet, cache=not args.no_cache,
                            **_sweep_distribution(args))
     result.to_npz(args.out)
@@ -309,6 +387,7 @@ def build_parser():
     map_parser.add_argument("--tether-mass-ratio", type=float, metavar="MU",
                             help="tether mass / effective mass of the dry bodies (>= 0, default 0: massless); "
                                  "a straight tether paid out of one body, equal bodies")
+    _add_orbit_options(map_parser)
     _add_solver_options(map_parser)
     _add_engine_option(map_parser)
     map_parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -318,8 +397,9 @@ def build_parser():
         "predict", help="AD and PFD of a dimensional mission and design",
         description="Convert a mission (altitude, tether length) and design (tension, mass, speed) "
                     "to (L'0, T0) with Eq. 7 and deploy from every initial attitude.")
-    predict.add_argument("--altitude-km", type=float, required=True,
-                         help="circular orbit altitude, km (>= 0; paper: 300 to 1200)")
+    predict.add_argument("--altitude-km", type=float,
+                         help="circular orbit altitude, km (>= 0; paper: 300 to 1200); with --eccentricity the "
+                              "perigee altitude")
     predict.add_argument("--length-km", type=float, required=True,
                          help="total tether length, km (> 0; paper: 0.1 to 10)")
     predict.add_argument("--tension-mN", type=float, required=True,
@@ -341,6 +421,7 @@ def build_parser():
     predict.add_argument("--tether-mass-kg", type=float, metavar="KG",
                          help="mass of the whole tether, kg (>= 0, default 0: massless), paid out of body A "
                               "(--mass-a-kg; with --mass-kg only the bodies are taken equal); linear gravity")
+    _add_orbit_options(predict, dimensional=True)
     _add_solver_options(predict)
     _add_engine_option(predict)
     predict.add_argument("--json", action="store_true", help="print one JSON object")
@@ -362,6 +443,7 @@ def build_parser():
     sweep_parser.add_argument("--no-cache", action="store_true", help="neither read nor write the result cache")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_distribution_options(sweep_parser)
+    _add_orbit_options(sweep_parser)
     _add_solver_options(sweep_parser)
     _add_engine_option(sweep_parser)
     sweep_parser.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -401,13 +483,16 @@ def build_parser():
 
 
 OPTION_NAMES = {
-    "map": {"lp0": "--lp0", "tension": "--tension", "drag": "--drag", "tether_mass_ratio": "--tether-mass-ratio"},
+    "map": {"lp0": "--lp0", "tension": "--tension", "drag": "--drag", "tether_mass_ratio": "--tether-mass-ratio",
+            "eccentricity": "--eccentricity", "true_anomaly_deg": "--true-anomaly-deg"},
     "sweep": {"lp0_values x tension_values": "--lp0 x --tension", "lp0_values": "--lp0",
               "tension_values": "--tension", "drag": "--drag", "chunk_pairs": "--chunk-pairs",
               "scheduler_timeout": "--scheduler-timeout", "scheduler": "--scheduler",
-              "tether_mass_ratio": "--tether-mass-ratio"},
+              "tether_mass_ratio": "--tether-mass-ratio", "eccentricity": "--eccentricity",
+              "true_anomaly_deg": "--true-anomaly-deg"},
     "predict": {"speed_mps": "--speed-mps", "mass_kg": "--mass-kg", "length_m": "--length-km",
-                "tension_N": "--tension-mN", "drag_kgpm": "--drag-kgpm"},
+                "tension_N": "--tension-mN", "drag_kgpm": "--drag-kgpm", "true_anomaly_deg": "--true-anomaly-deg",
+                "tether_mass_ratio": "--tether-mass-kg"},
     "design": {"speed_range_mps": "--speed-mps", "tension_range_N": "--tension-mN", "altitude_m": "--altitude-km",
                "length_m": "--length-km", "margin": "--margin"},
     "solver": {"step_deg": "--step-deg", "rtol": "--rtol", "atol": "--atol", "initial_length": "--initial-length",

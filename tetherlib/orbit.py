@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ._validation import SQRT_MAX_SIXTH, check_kernel_range, check_number
+from ._validation import SQRT_MAX_SIXTH, UNITS_M, check_altitude, check_kernel_range, check_number
 from .core.constants import EARTH_RADIUS_M
 
 ECCENTRICITY_MAX = 1.0
@@ -137,10 +137,15 @@ def check_release_range(lp0, tension, drag, atol, eccentricity, anomaly, exact=F
                          f"integrator handles on this orbit; see tetherlib.orbit.release_factors), got {atol!r}")
 
 
-def check_perigee(perigee_altitude_m, name="perigee altitude", unit="m"):
-    """A perigee altitude at or above :data:`PERIGEE_ALTITUDE_MIN_M` (in ``unit``: "m" or "km")."""
-    scale = {"m": 1.0, "km": 1e3}[unit]
-    return check_number(name, perigee_altitude_m, PERIGEE_ALTITUDE_MIN_M / scale, 1e12 / scale)
+def check_perigee(perigee_altitude_m, name="perigee_altitude_m", unit="m"):
+    """A perigee altitude at or above :data:`PERIGEE_ALTITUDE_MIN_M`, in ``unit`` ("m" or "km"), up to where the
+    orbit's rate is a finite float (:func:`tetherlib._validation.check_altitude`)."""
+    value = check_altitude(perigee_altitude_m, name, unit)
+    lowest = PERIGEE_ALTITUDE_MIN_M / UNITS_M[unit]
+    if value < lowest:
+        raise ValueError(f"{name} must be at least {lowest:g} {unit} (a perigee above the atmosphere, the Karman "
+                         f"line), got {perigee_altitude_m!r}")
+    return value
 
 
 def eccentricity_of(perigee_altitude_m, apogee_altitude_m, earth_radius_m=EARTH_RADIUS_M):

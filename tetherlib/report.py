@@ -16,12 +16,12 @@ import numpy as np
 def map_report(result, step_deg):
     """The numbers of a :class:`~tetherlib.maps.DeploymentMap` made on the grid of ``step_deg``, as a JSON-ready dict:
     AD, PFD, the counts of outcomes, the worst and best IPs, the time to the event (in orbits) and the largest
-    end rates (the libration the deployment leaves)."""
+    end rates (the libration the deployment leaves); on an eccentric orbit also the orbit (``orbit``)."""
     if np.isfinite(result.final_length).any():
         worst, best = result.worst, result.best
     else:
         worst = best = (math.nan, math.nan, math.nan)
-    return {
+    report = {
         "lp0": result.lp0, "tension": result.tension, "drag": result.drag,
         "average_deployment": result.average_deployment, "full_deployment": result.full_deployment,
         "attitudes": result.count, "full": result.full_count, "stopped": result.stopped_count,
@@ -34,6 +34,9 @@ def map_report(result, step_deg):
         "step_deg": step_deg, "rtol": result.rtol, "atol": result.atol,
         "initial_length": result.initial_length, "tether_mass_ratio": result.tether_mass_ratio,
     }
+    if result.eccentricity:
+        report["orbit"] = {"eccentricity": result.eccentricity, "true_anomaly_deg": result.true_anomaly_deg}
+    return report
 
 
 def undefined_reasons(report):
@@ -111,6 +114,12 @@ def format_map(report):
                      f"mass fraction m_A/(m_A + m_B) = {gravity['mass_fraction']:.6g}")
     if report.get("tether_mass_ratio"):
         lines.append(f"tether mass / effective mass  mu = {report['tether_mass_ratio']:.6g}")
+    orbit = report.get("orbit")
+    if orbit:
+        apsides = (f" (perigee {orbit['perigee_km']:.6g} km, apogee {orbit['apogee_km']:.6g} km)"
+                   if "perigee_km" in orbit else "")
+        lines.append(f"eccentric orbit: e = {orbit['eccentricity']:.6g}{apsides}, released at true anomaly "
+                     f"{orbit['true_anomaly_deg']:.6g} deg; L'0, T0 and times in units of the mean motion")
     failed = f" ({report['failed']} of {report['attitudes']} trajectories failed)" if report["failed"] else ""
     average = report["average_deployment"]
     lines.append(f"average deployment     AD = {_format(average, '.2f')}"

@@ -7,7 +7,9 @@ A at the +e end (the end the attitude vector points to; with θ₀, φ₀ ∈ [�
 upper body).  The library's ``gravity="exact"`` model keeps the centre of mass on its circular
 orbit; :func:`rebound_deploy` keeps nothing fixed: the Earth as a point mass and the two end
 bodies as particles in inertial space, integrated by REBOUND's IAS15 with the constant tension
-as an additional force along their separation, the run ended at the same two events.
+as an additional force along their separation, the run ended at the same two events.  The centre
+of mass may start on an ellipse (``eccentricity``, ``true_anomaly_deg``: chapter 14), which the
+library's eccentric models keep it on and REBOUND does not.
 
 The first-order term: expanding the end bodies' gravity about the centre of mass one order
 beyond Hill's, the relative acceleration gains (:func:`tetherlib.core.equations.first_order_gravity`)
@@ -53,7 +55,8 @@ Python callback it replaces (the same arithmetic; kept to check the compiled one
 def _rebound_simulation(time, bodies, radius, tension, mass_fraction, force="compiled"):
     """A REBOUND simulation at ``time`` with the Earth at the origin and the two end bodies ``bodies``.
 
-    Units: lengths in L_f, time in 1/Ω, G = 1, so the Earth's mass is μ = R³ (R = 1/ε).
+    Units: lengths in L_f, time in 1/Ω (1/n, n the mean motion, on an ellipse), G = 1, so the Earth's mass
+    is μ = R³ (``radius`` R = 1/ε: the orbit's radius, or its semi-major axis a).
     The tension acts on A (index 1) towards B and on B (index 2) towards A, per unit mass
     T̃ m̄/m_A = T̃ (1 − f) and T̃ m̄/m_B = T̃ f.  IAS15 is REBOUND's default integrator.  The
     particles go in through ``reb_simulation_add`` directly (what ``sim.add`` ends in, without its
@@ -135,12 +138,16 @@ def _rate_slope(bodies, radius, tension):
 
 def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, *,
                    initial_length=INITIAL_LENGTH, max_time=200.0, checkpoint=CHECKPOINT, xtol=1e-13,
-                   force="compiled"):
+                   force="compiled", eccentricity=0.0, true_anomaly_deg=0.0):
     """One deployment integrated by REBOUND (IAS15) in inertial space, to the first terminal event.
 
     At t = 0 the rotating orbital frame and the inertial frame coincide; the centre of mass is at
     R x̂ on a circular orbit of speed R (Ω = 1); body A at R x̂ + (1 − f) r, B at R x̂ − f r, with
     r = L̃(0) e(θ₀, φ₀), r′ = L̃′₀ e at rest in the rotating frame (inertial velocity adds ẑ × p).
+    On an ellipse (``eccentricity`` e > 0, the release at true anomaly ν₀ = ``true_anomaly_deg``) the
+    centre of mass starts at R₀ = p/(1 + e cos ν₀) (p = a(1 − e²), a = 1/ε: ``length_ratio`` is L_f/a)
+    with the velocity √(μ/p) (e sin ν₀, 1 + e cos ν₀, 0), the frame turning at ν̇₀ = √(μp)/R₀², time in
+    units of the mean motion; from there nothing but gravity and the tether acts.
     The events are those of :func:`tetherlib.core.stepper.deploy` — |r|·d|r|/dt = r·r′ crossing 0
     (stopped) or |r| = 1 (full) — both invariant under the frame's rotation.  They are bracketed
     between checkpoints ``checkpoint`` apart (a dip of r·r′ below 0 between two checkpoints is
@@ -154,7 +161,9 @@ def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fractio
     pitch_deg, roll_deg : float
         Initial position θ₀, φ₀ in degrees.
     length_ratio, mass_fraction : float
-        ε = L_f/(R_e + h) in (0, 0.5) and m_A/(m_A + m_B) in (0, 1).
+        ε = L_f/(R_e + h) in (0, 0.5) (L_f/a on an ellipse, below (1 − e)/2) and m_A/(m_A + m_B) in (0, 1).
+    eccentricity, true_anomaly_deg : float
+        The centre of mass's orbit and where on it the release is, as for :func:`tetherlib.deployment_map`.
     force : {"compiled", "python"}
         The tether force as a compiled C function (:mod:`studies.rebound_force`, fast) or as a
         Python callback (the same arithmetic, much slower: kept to check the compiled one).
@@ -168,32 +177,52 @@ def rebound_deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fractio
     final_time : float
         t̃ at the event.
     """
-    lp0, tension, length_ratio, mass_fraction = _checked(lp0, tension, length_ratio, mass_fraction, force)
+    lp0, tension, length_ratio, mass_fraction, orbit = _checked(lp0, tension, length_ratio, mass_fraction, force,
+                                                                eccentricity, true_anomaly_deg)
     return _deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, initial_length=initial_length,
-                   max_time=max_time, checkpoint=checkpoint, xtol=xtol, force=force)
+                   max_time=max_time, checkpoint=checkpoint, xtol=xtol, force=force, **orbit)
 
 
-def _checked(lp0, tension, length_ratio, mass_fraction, force):
+def _checked(lp0, tension, length_ratio, mass_fraction, force, eccentricity=0.0, true_anomaly_deg=0.0):
     lp0, tension = check_pair(lp0, tension)
-    model = Options(gravity="exact", length_ratio=length_ratio, mass_fraction=mass_fraction, step_deg=None)
+    model = Options(gravity="exact", length_ratio=length_ratio, mass_fraction=mass_fraction, step_deg=None,
+                    eccentricity=eccentricity, true_anomaly_deg=true_anomaly_deg)
     length_ratio, mass_fraction = model.length_ratio, model.mass_fraction
     if force not in FORCES:
         raise ValueError(f"force must be one of {', '.join(FORCES)}, got {force!r}")
-    return lp0, tension, length_ratio, mass_fraction
+    orbit = dict(eccentricity=model.eccentricity, true_anomaly_deg=model.true_anomaly_deg) if model.eccentric else {}
+    return lp0, tension, length_ratio, mass_fraction, orbit
+
+
+def _centre_of_mass(radius, eccentricity, true_anomaly_deg):
+    """(position, velocity, frame rate) of the centre of mass at the release: on the circle of radius R = a at
+    speed R and rate 1, or on the ellipse of semi-major axis a = ``radius`` (μ = a³, mean motion 1) at ν₀."""
+    if not eccentricity:
+        return (radius, 0.0, 0.0), (0.0, radius, 0.0), 1.0
+    anomaly = math.radians(true_anomaly_deg)
+    semi_latus = radius * (1.0 - eccentricity) * (1.0 + eccentricity)
+    k = 1.0 + eccentricity * math.cos(anomaly)
+    distance = semi_latus / k
+    speed = math.sqrt(radius**3 / semi_latus)  # √(μ/p)
+    angular_momentum = math.sqrt(radius**3 * semi_latus)
+    return ((distance, 0.0, 0.0), (speed * eccentricity * math.sin(anomaly), speed * k, 0.0),
+            angular_momentum / (distance * distance))
 
 
 def _deploy(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, *, initial_length=INITIAL_LENGTH,
-            max_time=200.0, checkpoint=CHECKPOINT, xtol=1e-13, force="compiled"):
+            max_time=200.0, checkpoint=CHECKPOINT, xtol=1e-13, force="compiled", eccentricity=0.0,
+            true_anomaly_deg=0.0):
     """:func:`rebound_deploy` on inputs already checked."""
     radius = 1.0 / length_ratio
     pitch, roll = math.radians(pitch_deg), math.radians(roll_deg)
     e = (math.cos(pitch) * math.cos(roll), math.sin(pitch) * math.cos(roll), math.sin(roll))
     r, v = [initial_length * c for c in e], [lp0 * c for c in e]
-    spin = (-r[1], r[0], 0.0)  # ẑ × r
+    centre, centre_velocity, rate = _centre_of_mass(radius, eccentricity, true_anomaly_deg)
+    spin = (-rate * r[1], rate * r[0], 0.0)  # ν̇₀ ẑ × r
     bodies = []
     for share in (1.0 - mass_fraction, -mass_fraction):
-        p = (radius + share * r[0], 0.0 + share * r[1], 0.0 + share * r[2])
-        velocity = tuple(base + share * (v[k] + spin[k]) for k, base in enumerate((0.0, radius, 0.0)))
+        p = tuple(centre[k] + share * r[k] for k in range(3))
+        velocity = tuple(base + share * (v[k] + spin[k]) for k, base in enumerate(centre_velocity))
         bodies.append(p + velocity)
 
     found = {}  # states on fresh runs from the current left checkpoint, by time
@@ -256,9 +285,12 @@ _POOL = None
 
 def _rebound_many(args):
     lp0, tension, pitch_deg, roll_deg, length_ratio, mass_fraction, options = args
-    lp0, tension, length_ratio, mass_fraction = _checked(lp0, tension, length_ratio, mass_fraction,
-                                                         options.get("force", "compiled"))
-    return [_deploy(lp0, tension, p, r, length_ratio, mass_fraction, **options) for p, r in zip(pitch_deg, roll_deg)]
+    options = dict(options)
+    lp0, tension, length_ratio, mass_fraction, orbit = _checked(
+        lp0, tension, length_ratio, mass_fraction, options.get("force", "compiled"),
+        options.pop("eccentricity", 0.0), options.pop("true_anomaly_deg", 0.0))
+    return [_deploy(lp0, tension, p, r, length_ratio, mass_fraction, **options, **orbit)
+            for p, r in zip(pitch_deg, roll_deg)]
 
 
 def _pool():
@@ -301,11 +333,13 @@ def rebound_attitudes(lp0, tension, pitch_deg, roll_deg, length_ratio, mass_frac
     return final_length, outcome.astype(np.int8), final_time
 
 
-def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True):
+def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True, eccentricity=0.0,
+                true_anomaly_deg=0.0):
     """REBOUND's final length over the IP grid (rows θ₀, columns φ₀), filled by the symmetries that hold.
 
-    The φ₀ → −φ₀ mirror holds in full gravity; θ₀ = −90° ≡ +90° only for equal bodies.
-    Cached on disk (:mod:`tetherlib.cache`).  Returns (final_length, outcome), each of the grid's shape.
+    The φ₀ → −φ₀ mirror holds in full gravity (on an ellipse too); θ₀ = −90° ≡ +90° only for equal bodies.
+    Cached on disk (:mod:`tetherlib.cache`; the orbit in the key only when eccentric).  Returns (final_length,
+    outcome), each of the grid's shape.
     """
     from tetherlib.core.grid import reduce_grid
     from tetherlib.maps import attitude_grid
@@ -314,16 +348,24 @@ def rebound_map(lp0, tension, step_deg, length_ratio, mass_fraction, cache=True)
     angles = attitude_grid(step_deg)
     key = disk_cache.cache_key("rebound_map", lp0=float(lp0), tension=float(tension), step_deg=float(step_deg),
                                length_ratio=float(length_ratio), mass_fraction=float(mass_fraction),
-                               checkpoint=CHECKPOINT)
+                               checkpoint=CHECKPOINT, **_orbit_key(eccentricity, true_anomaly_deg))
     stored = disk_cache.load(key) if cache else None
     if stored is None:
         reduced = reduce_grid(angles, angles, fold=fold_holds(length_ratio, mass_fraction))
+        orbit = dict(eccentricity=eccentricity, true_anomaly_deg=true_anomaly_deg) if eccentricity else {}
         final_length, outcome, _ = rebound_attitudes(lp0, tension, reduced.task_pitch_deg, reduced.task_roll_deg,
-                                                     length_ratio, mass_fraction)
+                                                     length_ratio, mass_fraction, **orbit)
         stored = dict(final_length=final_length[reduced.source], outcome=outcome[reduced.source])
         if cache:
             disk_cache.store(key, **stored)
     return stored["final_length"], stored["outcome"]
+
+
+def _orbit_key(eccentricity, true_anomaly_deg):
+    """The orbit's part of a cache key: nothing on the circle (the keys made before the ellipse stay valid)."""
+    if not eccentricity:
+        return {}
+    return dict(eccentricity=float(eccentricity), true_anomaly_deg=float(true_anomaly_deg))
 
 
 def fit_slope(x, y):
