@@ -61,7 +61,8 @@ def kernel_rate(cuda, lp0, tension, step_deg, rtol, atol, repeats):
     inputs = [cuda.to_device(np.ascontiguousarray(a)) for a in host]
     outputs = [cuda.device_array(count), cuda.device_array(count, np.int8), cuda.device_array(count, np.int64),
                cuda.device_array(count), cuda.device_array((count, 6))]
-    model = Options(step_deg=None).kernel_model  # the paper's model, Cartesian form
+    options = Options(step_deg=None)  # the paper's model, Cartesian form
+    model = options.kernel_model + options.kernel_orbit
     times = []
     for _ in range(repeats):
         cuda.synchronize()

@@ -45,10 +45,13 @@ TOLERANCE = 1e-9
 
 # (lp0, tension, options): pairs whose 45° maps mix full and stopped deployments, one with friction
 # growing with speed, one in the paper's spherical form of the equations, one with exact gravity, one with a
-# tether of mass.
+# tether of mass, two on an eccentric orbit.
 CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 0.3, {"formulation": "spherical"}),
          (1.2, 0.3, {"gravity": "exact", "length_ratio": 0.05, "mass_fraction": 0.3}),
-         (1.8332, 2.1891, {"tether_mass_ratio": 0.1, "mass_fraction": 0.3})]
+         (1.8332, 2.1891, {"tether_mass_ratio": 0.1, "mass_fraction": 0.3}),
+         (1.8332, 2.1891, {"eccentricity": 0.1, "true_anomaly_deg": 90.0}),
+         (1.2, 0.3, {"eccentricity": 0.1, "true_anomaly_deg": 200.0, "gravity": "exact", "length_ratio": 0.05,
+                     "mass_fraction": 0.3})]
 
 
 @pytest.fixture(autouse=True)
@@ -190,7 +193,8 @@ def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
     assert _cpu_dispatchers_reachable(kernel) == []
     built = gpu.rebuilt_functions()
     # Everything deploy calls was rebuilt, down to the equations of motion.
-    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "_inverse_cube_excess",
+    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "rhs_eccentric",
+            "rhs_eccentric_exact", "_inverse_cube_excess",
             "cartesian_from_spherical", "initial_step", "_locate", "_crossing", "_dense_state",
             "_event_value", "_dense_coefficients", "_times", "_plus_times", "_rms_norm", "_all_finite"} <= set(built)
     # ... and the check sees a CPU dispatcher where there is one: the source kernels themselves.
