@@ -433,3 +433,43 @@ def test_rebound_agrees_with_the_eccentric_models(eccentricity, anomaly):
         run = trajectory(*STOPPING, pitch[k], roll[k], gravity="exact", length_ratio=eps, mass_fraction=f,
                          **orbit_options, **TIGHT)
         assert duration[k] == pytest.approx(run.time[-1], abs=1e-8)
+
+
+# ---------------------------------------------------------------- the chapter's generators
+
+def test_rule_coefficients_are_the_integrals():
+    """The closed form of C, S against the integral that defines g(ν₀) (studies.eccentric_orbit)."""
+    from scipy.integrate import quad
+
+    from studies import eccentric_orbit
+
+    for tension in (0.0, 0.5, 3.0):
+        big_c, big_s, t_f = eccentric_orbit.rule_coefficients(tension)
+        z = lambda t: (1 + tension) * math.cos(t - t_f) - tension  # noqa: E731
+        assert z(0.0) == pytest.approx(0.0, abs=1e-12) and z(t_f) == pytest.approx(1.0)
+        for nu in (0.0, 1.0, 2.5):
+            g = math.cos(nu + t_f) + quad(lambda t: math.sin(nu + t) * z(t) ** 2, 0.0, t_f)[0]
+            assert big_c * math.cos(nu) + big_s * math.sin(nu) == pytest.approx(g, abs=1e-12)
+
+
+def test_full_deployment_rule_on_the_ellipse():
+    """The orbit-normal IP stays the hardest (the grid's least full speed is its own), and the first-order shift of
+    √(1 + 2T̃₀) predicts the measured one to O(e²)."""
+    from studies import eccentric_orbit
+
+    study = eccentric_orbit.rule_study((0.5,), (0.01, 0.02), (0.0, 135.0), step_deg=30, cache=False)
+    np.testing.assert_allclose(study["grid"], study["normal"], atol=2e-6)
+    measured, predicted = study["normal"][0], study["predicted"][0]
+    assert np.all(np.abs(measured) > 2e-3)
+    np.testing.assert_allclose(measured, predicted, atol=6 * 0.02**2)
+    # the error of the first-order law is second order: four times larger for twice the e
+    errors = np.abs(measured - predicted)
+    assert np.all(errors[1] > 2.5 * errors[0])
+
+
+def test_eccentricity_limit_of_the_paper_orbit():
+    from studies import eccentric_orbit
+
+    limit = eccentric_orbit.eccentricity_limit()
+    perigee = (tetherlib.EARTH_RADIUS_M + 1200e3) * (1 - limit) - tetherlib.EARTH_RADIUS_M
+    assert perigee == pytest.approx(orbit.PERIGEE_ALTITUDE_MIN_M)
