@@ -26,6 +26,7 @@ parts:
       - file: book/11_gravity
       - file: book/12_duration
       - file: book/13_massive_tether
+      - file: book/14_eccentric_orbit
   - caption: Reference
     chapters:
       - file: book/notation

@@ -99,6 +99,8 @@ FAST = {
     "book/12_duration": {"step_deg": 15.0},
     "book/13_massive_tether": {"step_deg": 30.0, "elastic_step_deg": 90.0, "segments": 2, "refinements": 1,
                                "elastic_missions": 1},
+    "book/14_eccentric_orbit": {"step_deg": 30.0, "rebound_step_deg": 45.0, "rule_step_deg": 45.0,
+                                "anomaly_step_deg": 90.0, "refinements": 1},
     "book/figure_index": {"step_deg": 30.0},
     "book/a1_ad_offset": {"step_deg": 30.0},
     "book/a2_convergence_details": {"step_deg": 30.0, "fine_step_deg": 15.0},

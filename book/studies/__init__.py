@@ -15,7 +15,8 @@ Beyond it: :mod:`~studies.tolerance`, :mod:`~studies.stop_detection`,
 :mod:`~studies.settings`: chapter 07), :mod:`~studies.friction`,
 :mod:`~studies.dispersion`, :mod:`~studies.duration`,
 :mod:`~studies.full_physics` and :mod:`~studies.rebound_force` (exact gravity and REBOUND: chapter 11),
-:mod:`~studies.elastic_tether` and :mod:`~studies.tether_mass` (chapter 13); and
+:mod:`~studies.elastic_tether` and :mod:`~studies.tether_mass` (chapter 13),
+:mod:`~studies.eccentric_orbit` (chapter 14); and
 :mod:`~studies.chapters`, the checks of every chapter's papermill parameters.
 The explorer of chapter 05 is a user feature of the library: :mod:`tetherlib.explorer`.
 

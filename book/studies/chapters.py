@@ -26,6 +26,14 @@ def _angle(name, value):
     return check_number(name, value, -90.0, 90.0)
 
 
+def _anomaly_step(name, value):
+    value = check_number(name, value, 0.0, 180.0, low_open=True)
+    count = 360.0 / value
+    if abs(count - round(count)) > 1e-9 * count:
+        raise ValueError(f"{name} must divide 360 (360/n degrees for a whole n >= 2), got {value!r}")
+    return value
+
+
 RULES = {
     "step_deg": _grid_step,
     "log_points": _whole(2, 401),
@@ -52,6 +60,9 @@ RULES = {
     "elastic_step_deg": _grid_step,
     "segments": _whole(2, 256),
     "elastic_missions": _whole(1, 8),
+    "rebound_step_deg": _grid_step,
+    "rule_step_deg": _grid_step,
+    "anomaly_step_deg": _anomaly_step,
 }
 
 
