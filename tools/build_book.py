@@ -58,7 +58,8 @@ editable ``tetherlib`` is, not a staged copy, so that their bytecode and numba's
 CACHE = ROOT / ".cache" / "tetherlib"
 """The sweep cache when ``TETHERLIB_CACHE_DIR`` is not set (the Makefile's default too)."""
 EXPECTED_SECONDS = {
-    "book/13_massive_tether": 176, "book/07_convergence": 129, "book/11_gravity": 120, "book/intro": 55,
+    "book/13_massive_tether": 176, "book/14_eccentric_orbit": 150, "book/07_convergence": 129, "book/11_gravity": 120,
+    "book/intro": 55,
     "book/08_friction": 47, "book/10_dispersion": 31, "book/03_nondimensional": 29, "book/a1_ad_offset": 26,
     "book/04_applications": 20, "book/06_full_deployment": 17, "book/a5_dispersion_details": 15,
     "book/02_dimensional": 13, "book/12_duration": 12, "book/01_model": 11, "book/09_design": 10,
