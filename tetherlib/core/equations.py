@@ -353,13 +353,13 @@ def rhs_eccentric(state, anomaly, tension, drag, eccentricity):
         e in [0, 1).
     """
     x, y, z, vx, vy, vz = state
-    length = math.sqrt(x * x + y * y + z * z)
-    length_rate = (x * vx + y * vy + z * vz) / length
+    inverse_length = 1.0 / math.sqrt(x * x + y * y + z * z)  # one division where two would do (speed)
+    length_rate = (x * vx + y * vy + z * vz) * inverse_length
     inverse_k = 1.0 / (1.0 + eccentricity * math.cos(anomaly))
     turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
     latus = (1.0 - eccentricity) * (1.0 + eccentricity)  # 1 − e², without cancellation near e = 1
     rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)  # (n/ν̇)²
-    pull = (tension * rate_sq + drag * length_rate * length_rate) / length
+    pull = (tension * rate_sq + drag * length_rate * length_rate) * inverse_length
     return (vx, vy, vz,
             turn * (vx - y) + 2.0 * vy + x + 2.0 * x * inverse_k - pull * x,
             turn * (vy + x) - 2.0 * vx + y - y * inverse_k - pull * y,
@@ -379,19 +379,23 @@ def rhs_eccentric_exact(state, anomaly, tension, drag, eccentricity, length_rati
     :func:`rhs_exact`.
     """
     x, y, z, vx, vy, vz = state
-    length = math.sqrt(x * x + y * y + z * z)
-    length_rate = (x * vx + y * vy + z * vz) / length
-    inverse_k = 1.0 / (1.0 + eccentricity * math.cos(anomaly))
-    turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
+    inverse_length = 1.0 / math.sqrt(x * x + y * y + z * z)
+    length_rate = (x * vx + y * vy + z * vz) * inverse_length
+    k = 1.0 + eccentricity * math.cos(anomaly)
     latus = (1.0 - eccentricity) * (1.0 + eccentricity)
+    # 1/R = k ε/(1 − e²) and R = (1 − e²)/ε · 1/k: the ratios of the constants are computed once per run by the
+    # compiler (they do not change from one call to the next), and the gravity terms wait for no division.
+    scale = (length_ratio / latus) * k
+    inverse_k = 1.0 / k
+    radius = (latus / length_ratio) * inverse_k
+    turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
     rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)
-    pull = (tension * rate_sq + drag * length_rate * length_rate) / length
-    scale = length_ratio / (latus * inverse_k)  # 1/R
+    pull = (tension * rate_sq + drag * length_rate * length_rate) * inverse_length
     a_share = (1.0 - mass_fraction) * scale  # ρ_A/R = (1 − f) r/R
     b_share = -mass_fraction * scale         # ρ_B/R = −f r/R
     d_a = _inverse_cube_excess(a_share * x, a_share * y, a_share * z)
     d_b = _inverse_cube_excess(b_share * x, b_share * y, b_share * z)
-    radial = (d_a - d_b) / scale
+    radial = (d_a - d_b) * radius
     spread = ((1.0 - mass_fraction) * d_a + mass_fraction * d_b) * inverse_k
     return (vx, vy, vz,
             turn * (vx - y) + 2.0 * vy + x - (x + radial) * inverse_k - spread * x - pull * x,
