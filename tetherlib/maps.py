@@ -198,7 +198,7 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
         orbit (:func:`~tetherlib.core.equations.rhs_exact`); needs the two numbers below and
         ``formulation="cartesian"``.
     length_ratio : float
-        ε = L_f/(R_e + h), in (0, 0.5); exact gravity only.
+        ε = L_f/(R_e + h), in (0, 0.5); exact gravity only (L_f/a on an eccentric orbit).
     mass_fraction : float
         m_A/(m_A + m_B), in (0, 1), of the body A at the +e end (the end the attitude vector
         points to); exact gravity, or a tether with mass (A is then the deployer; default ½).

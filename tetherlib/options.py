@@ -72,7 +72,8 @@ class Options:
     gravity : {"linear", "exact"}
         The paper's Hill gravity, or inverse-square gravity on each end body (:data:`GRAVITY`).
     length_ratio : float or None
-        ε = L_f/(R_e + h) in (0, 0.5), exact gravity only (None otherwise).
+        ε = L_f/(R_e + h) in (0, 0.5), exact gravity only (None otherwise); on an eccentric orbit ε = L_f/a, a the
+        semi-major axis.
     mass_fraction : float or None
         m_A/(m_A + m_B) in (0, 1) of body A, at the +e end: of exact gravity (required there), or of a tether
         with mass, where A is the deployer (½ unless given); None for the paper's model.
