@@ -193,7 +193,7 @@ def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
     assert _cpu_dispatchers_reachable(kernel) == []
     built = gpu.rebuilt_functions()
     # Everything deploy calls was rebuilt, down to the equations of motion.
-    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "rhs_eccentric",
+    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "rhs_eccentric", "orbit_phase",
             "rhs_eccentric_exact", "_inverse_cube_excess",
             "cartesian_from_spherical", "initial_step", "_locate", "_crossing", "_dense_state",
             "_event_value", "_dense_coefficients", "_times", "_plus_times", "_rms_norm", "_all_finite"} <= set(built)

@@ -26,6 +26,11 @@ STOPPING = (1.833, 3.83)  # Fig. 3's (L̃′₀, T̃₀): every IP stops, so fin
 TIGHT = dict(rtol=1e-12, atol=1e-14)
 
 
+def phase(anomaly):
+    """(cos ν, sin ν): what the eccentric right-hand sides take."""
+    return math.cos(anomaly), math.sin(anomaly)
+
+
 # ---------------------------------------------------------------- the equations from first principles
 
 def centre_of_mass(eccentricity, anomaly, semi_major=1.0):
@@ -74,9 +79,9 @@ def test_rhs_is_the_time_domain_model_in_the_true_anomaly(eccentricity, anomaly,
         acceleration = time_domain(r, rate * prime, anomaly, eccentricity, 1.3, 0.4, exact)
         want = (acceleration - rate_dot * prime) / rate**2
         if exact is None:
-            got = rhs_eccentric(state, anomaly, 1.3, 0.4, eccentricity)
+            got = rhs_eccentric(state, *phase(anomaly), 1.3, 0.4, eccentricity)
         else:
-            got = rhs_eccentric_exact(state, anomaly, 1.3, 0.4, eccentricity, *exact)
+            got = rhs_eccentric_exact(state, *phase(anomaly), 1.3, 0.4, eccentricity, *exact)
         np.testing.assert_array_equal(got[:3], state[3:])
         np.testing.assert_allclose(got[3:], want, rtol=1e-10, atol=1e-10)
 
@@ -85,9 +90,9 @@ def test_circular_limit_of_the_equations():
     """e = 0 gives the circular models' right-hand sides (to rounding), at any anomaly."""
     for state in STATES:
         for anomaly in (0.0, 1.0, 4.0):
-            np.testing.assert_allclose(rhs_eccentric(state, anomaly, 1.3, 0.2, 0.0), rhs_cartesian(state, 1.3, 0.2),
+            np.testing.assert_allclose(rhs_eccentric(state, *phase(anomaly), 1.3, 0.2, 0.0), rhs_cartesian(state, 1.3, 0.2),
                                        rtol=1e-14, atol=1e-14)
-            np.testing.assert_allclose(rhs_eccentric_exact(state, anomaly, 1.3, 0.2, 0.0, 0.02, 0.3),
+            np.testing.assert_allclose(rhs_eccentric_exact(state, *phase(anomaly), 1.3, 0.2, 0.0, 0.02, 0.3),
                                        rhs_exact(state, 1.3, 0.2, 0.02, 0.3), rtol=1e-12, atol=1e-12)
 
 
@@ -202,7 +207,7 @@ def held_pitch(kernel, length, eccentricity, anomaly, pitch, pitch_rate, *extra)
     acceleration without it."""
     c, s = math.cos(pitch), math.sin(pitch)
     state = (length * c, length * s, 0.0, -length * s * pitch_rate, length * c * pitch_rate, 0.0)
-    derivative = kernel(state, anomaly, 0.0, 0.0, eccentricity, *extra)
+    derivative = kernel(state, *phase(anomaly), 0.0, 0.0, eccentricity, *extra)
     return (-s * derivative[3] + c * derivative[4]) / length
 
 

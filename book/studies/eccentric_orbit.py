@@ -282,7 +282,7 @@ def libration(eccentricity, pitch0, pitch_rate0, anomaly0_rad, turns, samples=60
     def model(nu, y):
         c, s = math.cos(y[0]), math.sin(y[0])
         state = (length * c, length * s, 0.0, -length * s * y[1], length * c * y[1], 0.0)
-        d = rhs_eccentric(state, nu, 0.0, 0.0, eccentricity)
+        d = rhs_eccentric(state, math.cos(nu), math.sin(nu), 0.0, 0.0, eccentricity)
         return [y[1], (-s * d[3] + c * d[4]) / length]
 
     def classical(nu, y):

@@ -55,7 +55,7 @@ T̃ = T̃₀ + k̃ L̃′² (``drag``; 0 gives the paper's constant tension exac
 
 import math
 
-from numba.types import float64
+from numba.types import UniTuple, float64
 
 from .kernel import STATE, kernel
 
@@ -325,8 +325,19 @@ def massive_energy(state, tension, tether_mass, mass_fraction):
     return kinetic - 0.5 * inertia * (3.0 * x * x - z * z) + tension * length
 
 
-@kernel(STATE(STATE, float64, float64, float64, float64))
-def rhs_eccentric(state, anomaly, tension, drag, eccentricity):
+@kernel(UniTuple(float64, 2)(float64))
+def orbit_phase(anomaly):
+    """(cos ν, sin ν) of the true anomaly ν, side by side, so that the compiler makes them one ``sincos`` call.
+
+    The eccentric right-hand sides take the two values rather than ν: the exact-gravity one is large enough to be
+    compiled as a function of its own, and a call to libm inside it would make it save and restore every
+    floating-point register it holds (they are caller-saved).
+    """
+    return math.cos(anomaly), math.sin(anomaly)
+
+
+@kernel(STATE(STATE, float64, float64, float64, float64, float64))
+def rhs_eccentric(state, cos_anomaly, sin_anomaly, tension, drag, eccentricity):
     """Right-hand side with the centre of mass on a Keplerian ellipse, linear (Hill) gravity, ′ = d/dν.
 
     State ``(x, y, z, x′, y′, z′)`` in the frame turning with the centre of mass's radius vector, lengths in
@@ -345,8 +356,9 @@ def rhs_eccentric(state, anomaly, tension, drag, eccentricity):
     ----------
     state : tuple of 6 floats
         Position and its ν-derivative.
-    anomaly : float
-        The true anomaly ν of the centre of mass, rad.
+    cos_anomaly, sin_anomaly : float
+        cos ν and sin ν of the centre of mass's true anomaly ν (the stepper computes them where it calls the
+        model: :func:`orbit_phase`).
     tension, drag : float
         T̃₀ (mean-motion units) and k̃, as :func:`rhs_cartesian`.
     eccentricity : float
@@ -355,8 +367,8 @@ def rhs_eccentric(state, anomaly, tension, drag, eccentricity):
     x, y, z, vx, vy, vz = state
     inverse_length = 1.0 / math.sqrt(x * x + y * y + z * z)  # one division where two would do (speed)
     length_rate = (x * vx + y * vy + z * vz) * inverse_length
-    inverse_k = 1.0 / (1.0 + eccentricity * math.cos(anomaly))
-    turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
+    inverse_k = 1.0 / (1.0 + eccentricity * cos_anomaly)
+    turn = 2.0 * eccentricity * sin_anomaly * inverse_k
     latus = (1.0 - eccentricity) * (1.0 + eccentricity)  # 1 − e², without cancellation near e = 1
     rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)  # (n/ν̇)²
     pull = (tension * rate_sq + drag * length_rate * length_rate) * inverse_length
@@ -366,8 +378,8 @@ def rhs_eccentric(state, anomaly, tension, drag, eccentricity):
             turn * vz - z * inverse_k - pull * z)
 
 
-@kernel(STATE(STATE, float64, float64, float64, float64, float64, float64))
-def rhs_eccentric_exact(state, anomaly, tension, drag, eccentricity, length_ratio, mass_fraction):
+@kernel(STATE(STATE, float64, float64, float64, float64, float64, float64, float64))
+def rhs_eccentric_exact(state, cos_anomaly, sin_anomaly, tension, drag, eccentricity, length_ratio, mass_fraction):
     """Right-hand side with each end body in inverse-square gravity, the centre of mass on a Keplerian ellipse.
 
     As :func:`rhs_eccentric`, with the tidal term replaced by the end bodies' own gravity as in
@@ -381,14 +393,14 @@ def rhs_eccentric_exact(state, anomaly, tension, drag, eccentricity, length_rati
     x, y, z, vx, vy, vz = state
     inverse_length = 1.0 / math.sqrt(x * x + y * y + z * z)
     length_rate = (x * vx + y * vy + z * vz) * inverse_length
-    k = 1.0 + eccentricity * math.cos(anomaly)
+    k = 1.0 + eccentricity * cos_anomaly
     latus = (1.0 - eccentricity) * (1.0 + eccentricity)
     # 1/R = k ε/(1 − e²) and R = (1 − e²)/ε · 1/k: the ratios of the constants are computed once per run by the
     # compiler (they do not change from one call to the next), and the gravity terms wait for no division.
     scale = (length_ratio / latus) * k
     inverse_k = 1.0 / k
     radius = (latus / length_ratio) * inverse_k
-    turn = 2.0 * eccentricity * math.sin(anomaly) * inverse_k
+    turn = 2.0 * eccentricity * sin_anomaly * inverse_k
     rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)
     pull = (tension * rate_sq + drag * length_rate * length_rate) * inverse_length
     a_share = (1.0 - mass_fraction) * scale  # ρ_A/R = (1 − f) r/R

@@ -24,8 +24,8 @@ import math
 
 from numba.types import Tuple, boolean, float64, int64
 
-from .equations import (ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical, rhs,
-                        rhs_cartesian, rhs_eccentric, rhs_eccentric_exact, rhs_exact, rhs_massive)
+from .equations import (ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL, cartesian_from_spherical,
+                        orbit_phase, rhs, rhs_cartesian, rhs_eccentric, rhs_eccentric_exact, rhs_exact, rhs_massive)
 from .kernel import DENSE, FLOATS, STATE, STATES, kernel
 
 # Compile time: numba's cost grows with the statements it types and lowers.  The stepper's
@@ -85,9 +85,11 @@ def _f(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass,
     if model == SPHERICAL:
         return rhs(state, tension, drag)
     if model == ECCENTRIC:
-        return rhs_eccentric(state, anomaly + t, tension, drag, eccentricity)
+        cosine, sine = orbit_phase(anomaly + t)
+        return rhs_eccentric(state, cosine, sine, tension, drag, eccentricity)
     if model == ECCENTRIC_EXACT:
-        return rhs_eccentric_exact(state, anomaly + t, tension, drag, eccentricity, length_ratio, mass_fraction)
+        cosine, sine = orbit_phase(anomaly + t)
+        return rhs_eccentric_exact(state, cosine, sine, tension, drag, eccentricity, length_ratio, mass_fraction)
     return rhs_cartesian(state, tension, drag)
 
 
@@ -116,13 +118,15 @@ def _f_massive(state, t, tension, drag, model, length_ratio, mass_fraction, teth
 
 @kernel(RHS)
 def _f_eccentric(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly):
-    return rhs_eccentric(state, anomaly + t, tension, drag, eccentricity)
+    cosine, sine = orbit_phase(anomaly + t)
+    return rhs_eccentric(state, cosine, sine, tension, drag, eccentricity)
 
 
 @kernel(RHS)
 def _f_eccentric_exact(state, t, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity,
                        anomaly):
-    return rhs_eccentric_exact(state, anomaly + t, tension, drag, eccentricity, length_ratio, mass_fraction)
+    cosine, sine = orbit_phase(anomaly + t)
+    return rhs_eccentric_exact(state, cosine, sine, tension, drag, eccentricity, length_ratio, mass_fraction)
 
 
 RHS_OF_MODEL = {SPHERICAL: _f_spherical, LINEAR: _f_linear, EXACT: _f_exact, MASSIVE: _f_massive,
