@@ -45,10 +45,13 @@ TOLERANCE = 1e-9
 
 # (lp0, tension, options): pairs whose 45° maps mix full and stopped deployments, one with friction
 # growing with speed, one in the paper's spherical form of the equations, one with exact gravity, one with a
-# tether of mass.
+# tether of mass, two on an eccentric orbit.
 CASES = [(1.8332, 2.1891, {}), (1.2, 0.3, {}), (1.8, 1.0, {"drag": 0.2}), (1.2, 0.3, {"formulation": "spherical"}),
          (1.2, 0.3, {"gravity": "exact", "length_ratio": 0.05, "mass_fraction": 0.3}),
-         (1.8332, 2.1891, {"tether_mass_ratio": 0.1, "mass_fraction": 0.3})]
+         (1.8332, 2.1891, {"tether_mass_ratio": 0.1, "mass_fraction": 0.3}),
+         (1.8332, 2.1891, {"eccentricity": 0.1, "true_anomaly_deg": 90.0}),
+         (1.2, 0.3, {"eccentricity": 0.1, "true_anomaly_deg": 200.0, "gravity": "exact", "length_ratio": 0.05,
+                     "mass_fraction": 0.3})]
 
 
 @pytest.fixture(autouse=True)
@@ -120,7 +123,7 @@ def test_sim_threads_past_the_last_trajectory_write_nothing(monkeypatch):
     monkeypatch.setattr(gpu, "THREADS_PER_BLOCK", 2)
     tasks = (np.array([1.8332, 1.2]), np.array([2.1891, 0.3]), np.zeros(2), np.array([0, 1, 1]),
              np.radians([10.0, -40.0, 60.0]), np.radians([0.0, 30.0, -75.0]), 1e-5, 1e-6, 1e-9, 100_000, 1, 0.0, 0.5,
-             0.0, 0)
+             0.0, 0.0, 0.0, 0)
     results = []
     for engine in (deploy_many, gpu.deploy_many_cuda):
         outputs = (np.full(3, -1.0), np.full(3, -1, np.int8), np.full(3, -1), np.full(3, -1.0), np.full((3, 6), -1.0))
@@ -190,7 +193,8 @@ def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
     assert _cpu_dispatchers_reachable(kernel) == []
     built = gpu.rebuilt_functions()
     # Everything deploy calls was rebuilt, down to the equations of motion.
-    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "_inverse_cube_excess",
+    assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "rhs_eccentric", "orbit_phase",
+            "rhs_eccentric_exact", "_inverse_cube_excess",
             "cartesian_from_spherical", "initial_step", "_locate", "_crossing", "_dense_state",
             "_event_value", "_dense_coefficients", "_times", "_plus_times", "_rms_norm", "_all_finite"} <= set(built)
     # ... and the check sees a CPU dispatcher where there is one: the source kernels themselves.
@@ -206,7 +210,7 @@ def test_rebuilt_functions_share_the_kernel_code():
             assert python.__code__ is kernel.py_func.__code__
 
 
-PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, i8, i8, f8, f8, f8, i8, f1, f2, f1, int8[::1], i1, f1, f2"
+PTX_SIGNATURE = "f1, f1, f1, i1, f1, f1, f8, f8, f8, i8, i8, f8, f8, f8, f8, f8, i8, f1, f2, f1, int8[::1], i1, f1, f2"
 
 
 @pytest.mark.skipif(SIMULATOR, reason="the simulator does not compile")
