@@ -50,7 +50,7 @@ except ImportError:
 from ._validation import check_number, check_step_deg, check_tolerances, check_whole
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
 from .core.kernel import source_hash
-from .core.stepper import FAILED, FULL, method_constants
+from .core.stepper import FAILED, method_constants
 from .maps import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, deployment_map
 from .parameters import to_nondimensional
 from .plotting import deployment_shade
