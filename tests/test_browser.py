@@ -45,7 +45,7 @@ EXEMPT_PARTS = {"Appendices"}
 EXEMPT_PAGES = {"book/references.html", "book/notation.html"}
 #: What a reader sees at load on one page (text, tables, captions), and in the whole book, at most.
 MAX_PAGE_WORDS = 2500
-MAX_BOOK_WORDS = 15000
+MAX_BOOK_WORDS = 17500  # 15 000 for chapters 1-13 and the appendices, plus chapter 14's 2 500 (issue 32)
 
 
 def word_limited(path):
