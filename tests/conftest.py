@@ -146,3 +146,19 @@ def cli_in_this_process(args, capsys):
             status = error.code
     out = capsys.readouterr()
     return status, out.out, out.err
+
+
+def assert_every_entry_point_refuses(call, options, message):
+    """``options`` given to the entry point ``call`` ("map", "trajectory", "sweep", "attitudes") is a one-line
+    ``ValueError`` matching ``message``."""
+    import tetherlib
+
+    calls = {
+        "map": lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=30, **options),
+        "trajectory": lambda: tetherlib.trajectory(1.0, 1.0, 0.0, 0.0, **options),
+        "sweep": lambda: tetherlib.sweep([1.0], [1.0], step_deg=30, progress=False, cache=False, **options),
+        "attitudes": lambda: tetherlib.deploy_attitudes(1.0, 1.0, [0.0], [0.0], **options),
+    }
+    with pytest.raises(ValueError, match=message) as error:
+        calls[call]()
+    assert "\n" not in str(error.value)

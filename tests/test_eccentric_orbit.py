@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import tetherlib
-from conftest import cli_in_this_process
+from conftest import assert_every_entry_point_refuses, cli_in_this_process
 from studies import full_physics
 from tetherlib import orbit
 from tetherlib._validation import kernel_limits
@@ -323,15 +323,7 @@ def test_eccentric_sweep_matches_maps_and_has_its_own_cache(tmp_path, monkeypatc
      r"length_ratio must be in \(0, 0.25\) at eccentricity=0.5"),
 ])
 def test_validation(call, options, message):
-    calls = {
-        "map": lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=30, **options),
-        "trajectory": lambda: trajectory(1.0, 1.0, 0.0, 0.0, **options),
-        "sweep": lambda: sweep([1.0], [1.0], step_deg=30, progress=False, cache=False, **options),
-        "attitudes": lambda: tetherlib.deploy_attitudes(1.0, 1.0, [0.0], [0.0], **options),
-    }
-    with pytest.raises(ValueError, match=message) as error:
-        calls[call]()
-    assert "\n" not in str(error.value)
+    assert_every_entry_point_refuses(call, options, message)
 
 
 def test_kernel_range_on_the_ellipse():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import tetherlib
-from conftest import cli_in_this_process
+from conftest import assert_every_entry_point_refuses, cli_in_this_process
 from tetherlib.core.equations import first_order_gravity, jacobi_integral_exact, rhs_cartesian, rhs_exact
 from tetherlib.parameters import length_ratio, mass_fraction, to_nondimensional
 from studies import full_physics
@@ -178,15 +178,7 @@ def test_exact_sweep_matches_maps_and_has_its_own_cache(tmp_path, monkeypatch):
     (dict(mass_fraction=0.3), "mass_fraction applies only"),
 ])
 def test_validation(call, options, message):
-    calls = {
-        "map": lambda: tetherlib.deployment_map(1.0, 1.0, step_deg=30, **options),
-        "trajectory": lambda: trajectory(1.0, 1.0, 0.0, 0.0, **options),
-        "sweep": lambda: sweep([1.0], [1.0], step_deg=30, progress=False, cache=False, **options),
-        "attitudes": lambda: tetherlib.deploy_attitudes(1.0, 1.0, [0.0], [0.0], **options),
-    }
-    with pytest.raises(ValueError, match=message) as error:
-        calls[call]()
-    assert "\n" not in str(error.value)
+    assert_every_entry_point_refuses(call, options, message)
 
 
 PREDICT = ("predict", "--altitude-km", "1200", "--tension-mN", "100", "--speed-mps", "5", "--step-deg", "30")
