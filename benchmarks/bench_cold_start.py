@@ -2,9 +2,12 @@
 
 Run with ``.venv/bin/python benchmarks/bench_cold_start.py [--repeats N] [--source DIR]``.
 Each repeat starts a fresh Python with a fresh ``NUMBA_CACHE_DIR``, imports tetherlib and
-computes one default 37 × 37 map (cold), then does the same again with that cache (warm);
-wall and CPU seconds (the CPU figure is less disturbed by other jobs on the machine).  Then
-one cold run records where the compile time goes: the CPU seconds of each kernel's own typing
+computes one default 37 × 37 map (cold), then does the same again with that cache (warm), then
+with that cache from a copy of the package in another folder, its files newer (a fresh clone or
+a reinstall on the same machine: ``tetherlib.core._numba.kernel_cache``); wall and CPU seconds
+(the CPU figure is less disturbed by other jobs on the machine).  Then
+one cold run records where the compile time goes: the CPU seconds of numba's loading its
+implementations (:func:`tetherlib.core._numba.registries_loaded`), of each kernel's own typing
 and lowering (callees excluded; :mod:`tetherlib.core.kernel`), of each numba dispatcher's (the
 map's, with LLVM optimising and emitting everything in it) and of LLVM.  ``--source`` imports tetherlib from another
 checkout (e.g. ``git worktree add /tmp/before <commit>``) to compare.
@@ -43,7 +46,7 @@ from numba.core import event
 c0 = time.process_time()
 import tetherlib
 c1 = time.process_time()
-from tetherlib.core.kernel import Kernel
+from tetherlib.core import _numba
 stack, own, count, llvm = [], collections.Counter(), collections.Counter(), [0.0, None]
 
 def start():
@@ -71,16 +74,27 @@ class Llvm(event.Listener):
     def on_end(self, ev):
         llvm[0] += time.process_time() - llvm[1]
 
-compile_kernel = Kernel._compile
+compile_kernel = _numba.compile_into
 
-def timed(kernel, context, library):  # a kernel compiled into the map's dispatcher: deploy_linear, ...
+def timed(context, library, py_func, signature):  # a kernel compiled into the map's dispatcher: deploy, ...
     start()
     try:
-        return compile_kernel(kernel, context, library)
+        return compile_kernel(context, library, py_func, signature)
     finally:
-        end(kernel.__qualname__)
+        end(py_func.__qualname__)
 
-Kernel._compile = timed
+_numba.compile_into = timed
+load_registries = getattr(_numba, "registries_loaded", None)  # (not in tetherlib before issue 33)
+
+def registries_timed():  # numba's implementations, loaded before its first compilation (or cache load)
+    start()
+    try:
+        return load_registries()
+    finally:
+        end("numba's implementations loaded")
+
+if load_registries is not None:
+    _numba.registries_loaded = registries_timed
 event.register("numba:compile", Compile())
 event.register("numba:llvm_lock", Llvm())
 c2 = time.process_time()
@@ -148,6 +162,27 @@ def bytecode():
     return f"numba's bytecode {'compiled' if written else 'not compiled' + never}"
 
 
+def copy_of_package(source, folder):
+    """A copy of the package that ``source`` (or this checkout) imports, in ``folder``, as a fresh clone has it (its
+    files written now, no ``__pycache__``); the folder to put on ``PYTHONPATH``."""
+    import importlib.util
+
+    if source:
+        package = os.path.join(os.path.abspath(source), "tetherlib")
+    else:
+        package = os.path.dirname(importlib.util.find_spec("tetherlib").origin)
+    shutil.copytree(package, os.path.join(folder, "tetherlib"),
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    return folder
+
+
+def own_bytecode():
+    """Whether Python writes tetherlib's own .pyc files (not where PYTHONDONTWRITEBYTECODE is set: then every import
+    compiles the package's sources, about 0.05–0.1 s)."""
+    return "tetherlib's bytecode " + ("never written (PYTHONDONTWRITEBYTECODE)" if sys.flags.dont_write_bytecode
+                                      else "written on first import")
+
+
 def run(code, env, cwd):
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True,
                          check=True)
@@ -167,8 +202,8 @@ def main():
     if args.source:  # first on sys.path: `python -c` puts the working folder there
         cwd = env["PYTHONPATH"] = os.path.abspath(args.source)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; tetherlib from "
-          f"{args.source or 'this checkout'}; {bytecode()}")
-    note = f"tetherlib from {args.source or 'this checkout'}; {bytecode()}"
+          f"{args.source or 'this checkout'}; {bytecode()}; {own_bytecode()}")
+    note = f"tetherlib from {args.source or 'this checkout'}; {bytecode()}; {own_bytecode()}"
     if args.instructions:
         figures = count_instructions(env, cwd)
         if not args.no_record:
@@ -176,11 +211,15 @@ def main():
         return
     figures = {}
     for repeat in range(args.repeats):
-        with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
+        with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache, \
+                tempfile.TemporaryDirectory(prefix="tetherlib-clone-") as clone:
             env["NUMBA_CACHE_DIR"] = cache
             rows = []
-            for label in ("cold", "warm"):
-                imported, mapped, import_cpu, cpu = (float(x) for x in run(TIMED, env, cwd).split())
+            for label in ("cold", "warm", "fresh clone"):
+                run_env, run_cwd = env, cwd
+                if label == "fresh clone":
+                    run_env, run_cwd = dict(env, PYTHONPATH=copy_of_package(args.source, clone)), clone
+                imported, mapped, import_cpu, cpu = (float(x) for x in run(TIMED, run_env, run_cwd).split())
                 rows.append(f"{label}: import {imported:.2f} s + first map {mapped:.2f} s wall, "
                             f"{cpu:.2f} s CPU ({import_cpu:.2f} s of it importing)")
         print("  " + " | ".join(rows), flush=True)

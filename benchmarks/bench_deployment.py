@@ -9,8 +9,9 @@ benchmark settings) for (L̃′₀, T̃₀) = (1.8332, 2.1891) (Table 1, row 3),
   trajectories, one core), on the same two formulations.
 
 Then the paper's full 101 × 101 log sweep (T̃₀ ∈ [0.1, 220], L̃′₀ ∈ [0.2, 22])
-at the same tolerances and at the library defaults, cache off.  The figures are added to
-``benchmarks/RESULTS.md`` (``--no-record``: not).
+at the same tolerances and at the library defaults, cache off: wall and CPU (all threads) time, and at
+rtol 1e-6 issue 33's target, ≤ 6 s wall (:mod:`_targets`), met or missed (``--sweeps N``: N sweeps each, median
+and range; default 1).  The figures are added to ``benchmarks/RESULTS.md`` (``--no-record``: not).
 """
 
 import argparse
@@ -90,13 +91,15 @@ def time_tetherlib(formulation, repeats=30):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
+    parser.add_argument("--sweeps", type=int, default=1, help="101 x 101 sweeps per tolerance (default 1)")
+    parser.add_argument("--no-maps", action="store_true", help="the sweeps only (no single maps, no SciPy)")
     args = parser.parse_args(argv)
     figures = {}
     print(f"tetherlib {tetherlib.__version__}, numba {numba.__version__} ({numba.config.THREADING_LAYER} "
           f"threading, {numba.get_num_threads()} threads), Python {platform.python_version()}, "
           f"{os.cpu_count()} CPUs")
     print(f"one 37 x 37 map, (L'0, T0) = ({LP0}, {TENSION}), rtol {RTOL:g}, atol {ATOL:g}")
-    for formulation in ("cartesian", "spherical"):
+    for formulation in () if args.no_maps else ("cartesian", "spherical"):
         median, best, result = time_tetherlib(formulation)
         start = time.perf_counter()
         reference = scipy_map(formulation)
@@ -114,13 +117,24 @@ def main(argv=None):
     tension = tetherlib.log_values(0.1, 220.0, 101)
     for label, rtol, atol in (("benchmark tolerances", RTOL, ATOL),
                               ("library defaults", tetherlib.DEFAULT_RTOL, tetherlib.DEFAULT_ATOL)):
-        start = time.perf_counter()
-        result = tetherlib.sweep(lp0, tension, rtol=rtol, atol=atol, cache=False, progress=False)
-        seconds = time.perf_counter() - start
-        print(f"101 x 101 sweep, {label} (rtol {rtol:g}, atol {atol:g}): {seconds:.1f} s, "
-              f"{result.failed_count.sum()} failed trajectories, "
+        walls, cpus = [], []
+        for _ in range(args.sweeps):
+            start, cpu = time.perf_counter(), time.process_time()
+            result = tetherlib.sweep(lp0, tension, rtol=rtol, atol=atol, cache=False, progress=False)
+            walls.append(time.perf_counter() - start)
+            cpus.append(time.process_time() - cpu)
+        seconds = statistics.median(walls)
+        print(f"101 x 101 sweep, {label} (rtol {rtol:g}, atol {atol:g}): {seconds:.1f} s wall "
+              f"({min(walls):.1f}–{max(walls):.1f}), {statistics.median(cpus):.1f} s CPU, load average "
+              f"{os.getloadavg()[0]:.1f}, {result.failed_count.sum()} failed trajectories, "
               f"{result.average_deployment.size * 1369 / seconds:,.0f} IPs/s")
-        figures[f"101 x 101 sweep, rtol {rtol:g}"] = f"{seconds:.1f} s"
+        figures[f"101 x 101 sweep, rtol {rtol:g}"] = (f"{seconds:.1f} s wall ({min(walls):.1f}–{max(walls):.1f}), "
+                                                      f"{statistics.median(cpus):.1f} s CPU")
+        if rtol == RTOL:
+            from _targets import SWEEP_TARGET, verdict  # benchmarks/_targets.py
+
+            figures["target: 101 x 101 sweep, rtol 1e-6, wall"] = verdict(walls, SWEEP_TARGET, scale=1.0, unit="s")
+            print(f"  target: {figures['target: 101 x 101 sweep, rtol 1e-6, wall']}")
     if not args.no_record:
         from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
 

@@ -1,8 +1,9 @@
 """The book's explorer, timed in headless Chromium and in a kernel (prints figures).
 
-    .venv/bin/python benchmarks/bench_explorer.py [--repeats 30] [--loads 9] [--parts maps,page,run-all]
+    .venv/bin/python benchmarks/bench_explorer.py [--repeats 30] [--loads 9] [--requests 15]
+                                                  [--parts maps,workers,page,run-all]
 
-Three parts (``--parts``, default all):
+Four parts (``--parts``, default all):
 
 * ``maps``: the in-page integrator.  Loads ``tetherlib/explorer.js`` (the widget's ES module) into a blank
   page of Debian's ``/usr/bin/chromium`` through playwright, with the method's constants from
@@ -11,6 +12,18 @@ Three parts (``--parts``, default all):
   atol 1e-10) and at the speed table's rtol 1e-6 / atol 1e-9, and one 181 × 181 map (1° step).  After
   warm-up runs, it prints the median and the fastest of ``--repeats`` maps, the mean accepted steps per
   trajectory, and the median time of counting the worst and best IP's ties (``mapExtremes``, part of each map).
+* ``workers``: the widget's 1° grid (181 × 181 IPs, 16 380 trajectories) from request to results: the
+  explorer rendered in a blank page (``tools/explorer_harness.py``: the module from a blob URL, as in
+  JupyterLab, no built book needed), its IP step switched between 5° and 1° ``--requests`` times, each
+  1° map timed with the page's ``performance.now`` from the select's ``change`` event to the widget's
+  ``tetherlib-map`` event (the map integrated over the page's Web Workers, assembled and drawn).  The
+  same in a second page whose ``Worker`` is removed (the in-thread fallback, one thread), the two pages
+  taking turns request by request, the first a second after the first map is shown (the workers warm up
+  then, ``WARM_UP_STEP`` in explorer.js).  The first request of each is shown apart; the median and the
+  range of the rest, the workers used and ``navigator.hardwareConcurrency``, and the target (≤ 150 ms).
+  On Linux also the CPU time of each renderer thread during the 1° requests (``/proc/*/task/*/schedstat``):
+  the page's main thread and each worker per request, and their sum along the critical path (main thread
+  plus the busiest worker), which waits for a core do not lengthen: what an idle machine would take.
 * ``page``: the built book's explorer page (``_build/html``, served on 127.0.0.1), opened ``--loads`` times,
   each in a fresh browser context (an empty cache), left alone: the first contentful paint (the page's
   text), the page's ``load`` event and when the explorer has drawn its first map (``tetherlibLastMap.drawnAt``),
@@ -118,6 +131,91 @@ def time_maps(page, repeats, figures):
     return browser_name
 
 
+REQUEST = """() => new Promise(resolve => {
+  const root = window.explorerRoot, select = root.querySelector('.tl-step');
+  const step = root.tetherlibLastMap.stepDeg === 1 ? '5' : '1';
+  root.addEventListener('tetherlib-map', e => resolve({ ms: performance.now() - started, n: e.detail.n,
+                                                        workers: e.detail.workers }), { once: true });
+  const started = performance.now();
+  select.value = step;
+  select.dispatchEvent(new Event('change'));
+})"""
+
+
+def renderer_threads():
+    """{(pid, tid, name): CPU seconds} of every thread of Chromium's renderer processes (Linux ``schedstat``,
+    nanoseconds on a core; ``{}`` elsewhere): what each worker and the page's main thread ran, waits excluded."""
+    out = {}
+    for task in Path("/proc").glob("[0-9]*/task/[0-9]*"):
+        try:
+            if b"--type=renderer" not in (task.parents[1] / "cmdline").read_bytes():
+                continue
+            out[(task.parents[1].name, task.name, (task / "comm").read_text().strip())] = (
+                int((task / "schedstat").read_text().split()[0]) * 1e-9)
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+def time_workers(browser, requests, figures, target_ms=150.0):
+    """The ``workers`` part: the widget's 181 x 181 map from request to results, over workers and in one thread."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    from explorer_harness import open_explorer, widget_state
+
+    state = widget_state(step_deg=5.0)
+    pages = {}
+    for name in ("workers", "one thread"):
+        context = browser.new_context()
+        page = context.new_page()
+        if name == "one thread":
+            page.add_init_script("delete window.Worker;")
+        open_explorer(page, state)
+        pages[name] = page
+    pages["workers"].wait_for_timeout(1000)   # a reader's first request comes after the first map is shown
+    cores = pages["workers"].evaluate("navigator.hardwareConcurrency")
+    times = {name: [] for name in pages}
+    cpu = {name: {} for name in pages}   # thread -> CPU seconds during the timed 1-deg requests
+    used = {}
+    for _ in range(requests):
+        for name, page in pages.items():
+            for _ in range(2):   # 5 deg -> 1 deg (timed) or 1 deg -> 5 deg, then the other
+                before = renderer_threads()
+                row = page.evaluate(REQUEST)
+                after = renderer_threads()
+                if row["n"] == 181:
+                    times[name].append(row["ms"])
+                    used[name] = row["workers"]
+                    for thread, seconds in after.items():
+                        cpu[name][thread] = cpu[name].get(thread, 0.0) + seconds - before.get(thread, 0.0)
+    print(f"\nthe widget's 181 x 181 map (16 380 trajectories, library defaults), request to results drawn, "
+          f"{requests} requests (navigator.hardwareConcurrency {cores}; the pages take turns):")
+    for name, values in times.items():
+        rest = values[1:]
+        how = f"{used[name]} workers" if used[name] else "this thread"
+        print(f"  {name:10s} ({how}): first {values[0]:.0f} ms, then {spread(rest)}")
+        figures[f"181 x 181 widget map, request to results, {name} ({how})"] = (
+            f"{spread(rest)}; first request {values[0]:.0f} ms")
+        # CPU per request (all requests, the first included): the page's main thread and each worker
+        per = {thread: 1e3 * seconds / len(values) for thread, seconds in cpu[name].items() if seconds > 0}
+        workers = sorted((ms for (_, _, comm), ms in per.items() if comm.startswith("DedicatedWorker")), reverse=True)
+        main = max((ms for (pid, tid, _), ms in per.items() if pid == tid), default=None)
+        if main is not None:
+            path = main + (workers[0] if workers else 0.0)
+            text = (f"main thread {main:.0f} ms" + (f", workers {' / '.join(f'{ms:.0f}' for ms in workers)} ms"
+                                                     if workers else "") + f"; main + busiest worker {path:.0f} ms")
+            print(f"  {'':10s} CPU per request: {text}")
+            figures[f"181 x 181 widget map, CPU per request, {name}"] = text
+    median = statistics.median(times["workers"][1:])
+    verdict = "met" if median <= target_ms else "not met"
+    print(f"  target <= {target_ms:.0f} ms over workers: {verdict} (median {median:.0f} ms, load average "
+          f"{os.getloadavg()[0]:.1f}); speed-up over one thread "
+          f"{statistics.median(times['one thread'][1:]) / median:.2f}x")
+    figures[f"181 x 181 widget map over workers: target <= {target_ms:.0f} ms"] = (
+        f"{verdict} (median {median:.0f} ms, {cores} cores reported, load average {os.getloadavg()[0]:.1f})")
+    for page in pages.values():
+        page.context.close()
+
+
 def cpu_seconds(session):
     """The page's main-thread CPU seconds so far: Chromium's TaskDuration measured in thread time
     (``Performance.enable`` with ``timeDomain="threadTicks"``), which waits for a core do not count."""
@@ -211,11 +309,13 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=30, help="timed maps per pair (default 30)")
     parser.add_argument("--loads", type=int, default=9, help="times the explorer page is opened (default 9)")
-    parser.add_argument("--parts", default="maps,page,run-all", help="which parts (default: maps,page,run-all)")
+    parser.add_argument("--requests", type=int, default=15, help="timed 1-deg requests per page (default 15)")
+    parser.add_argument("--parts", default="maps,workers,page,run-all",
+                        help="which parts (default: maps,workers,page,run-all)")
     parser.add_argument("--no-record", action="store_true", help="do not add the figures to benchmarks/RESULTS.md")
     args = parser.parse_args(argv)
     parts = {part.strip() for part in args.parts.split(",") if part.strip()}
-    unknown = parts - {"maps", "page", "run-all"}
+    unknown = parts - {"maps", "workers", "page", "run-all"}
     if unknown:
         parser.error(f"unknown parts: {', '.join(sorted(unknown))}")
     figures, browser_name = {}, "Chromium"
@@ -230,6 +330,8 @@ def main(argv=None):
             page.goto("about:blank")
             browser_name = time_maps(page, args.repeats, figures)
             page.close()
+        if "workers" in parts:
+            time_workers(browser, args.requests, figures)
         if "page" in parts:
             time_page(browser, args.loads, figures)
         browser.close()
@@ -239,8 +341,9 @@ def main(argv=None):
     if not args.no_record and figures:
         from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
 
-        record("bench_explorer", figures, f"{browser_name}, one thread, performance.now; {args.repeats} maps per "
-                                          f"pair; the page opened {args.loads} times; parts: {', '.join(sorted(parts))}")
+        record("bench_explorer", figures, f"{browser_name}, performance.now; maps: one thread, {args.repeats} maps per "
+                                          f"pair; workers: {args.requests} requests; the page opened {args.loads} "
+                                          f"times; parts: {', '.join(sorted(parts))}")
     return 0
 
 

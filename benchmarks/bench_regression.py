@@ -14,6 +14,10 @@ one map to load the kernels, then ``--blocks`` blocks of ``--maps`` maps, the be
 (all threads of the process) and wall time per map.  The table gives each side's range over the
 rounds and the median (and range) of the per-round ratio this checkout / baseline; a ratio
 above 1 is a slowdown.  Both sides must give the same final lengths, or the script says so.
+
+Then issue 33's targets for this checkout on 2 threads (:mod:`_targets`): the map at rtol 1e-6 ≤ 0.75 ms wall and
+≤ 1.2 ms CPU, at the library defaults ≤ 1.4 ms wall, each with its median and range over the rounds and "met" or
+"missed" (with ``--threads`` lacking 2, the targets are not judged).
 """
 
 import argparse
@@ -136,6 +140,14 @@ def main():
     print()
     print("final lengths identical on both sides (bit for bit):" if same else "final lengths DIFFER between the sides:",
           same)
+    if 2 in threads:
+        from _targets import MAP_TARGETS, verdict  # benchmarks/_targets.py
+
+        print(f"\nissue 33's targets, this checkout ({here}), 2 numba threads, load average {os.getloadavg()[0]:.1f}:")
+        for (label, measure_name), limit in MAP_TARGETS.items():
+            row = f"target: map, {label}, {measure_name}, 2 numba threads"
+            figures[row] = verdict([r[label][measure_name] for r in results["head", 2]], limit)
+            print(f"  {row}: {figures[row]}")
     if not args.no_record:
         from _record import record  # benchmarks/_record.py (this script's folder is first on sys.path)
 

@@ -1,6 +1,9 @@
 import contextlib
+import json
 import os
 import pathlib
+import secrets
+import signal
 import socket
 import subprocess
 import sys
@@ -41,14 +44,90 @@ TABLE_1 = [
 ]
 
 
+def free_port():
+    """A TCP port of 127.0.0.1 that is free now."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def run_lab_cell(page, cell, timeout_ms=20000):
+    """Run the JupyterLab code cell ``cell`` (a locator) as a reader does, a click into it and Shift+Enter, and wait
+    until its prompt shows it ran."""
+    prompt = cell.locator(".jp-InputPrompt")
+    before = prompt.text_content()
+    cell.locator(".jp-InputArea-editor").click()
+    page.keyboard.press("Shift+Enter")
+    page.wait_for_function("([p, before]) => { const t = p.textContent; return t !== before && !t.includes('*'); }",
+                           arg=[prompt.element_handle(), before], timeout=timeout_ms)
+
+
+@contextlib.contextmanager
+def page_with_errors(browser, width=1280, height=1000):
+    """A page of a new browser context, and the list its console errors and uncaught exceptions go to; the context
+    is closed on leaving."""
+    context = browser.new_context(viewport={"width": width, "height": height})
+    try:
+        page = context.new_page()
+        errors = []
+        page.on("console", lambda message: message.type == "error" and errors.append(message.text))
+        page.on("pageerror", lambda error: errors.append(str(error)))
+        yield page, errors
+    finally:
+        context.close()
+
+
+@contextlib.contextmanager
+def make_lab(root, tmp, settings, make_arguments=(), environment=None, start_timeout_s=30):
+    """``make lab`` serving folder ``root`` as a reader starts it, JupyterLab's state kept under ``tmp``.
+
+    ``settings``: {plugin id: values}, written as JupyterLab user settings; ``make_arguments``: more
+    ``NAME=value`` for make; ``environment``: more environment variables.  Yields (base URL, token, log path);
+    on leaving, make and the server it started are stopped (their process group, nothing else).
+    """
+    folder = tmp / "settings"
+    for name, values in settings.items():
+        path = folder / f"{name}.jupyterlab-settings"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(values))
+    port, token = free_port(), secrets.token_hex(16)
+    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(tmp / "config"), JUPYTER_RUNTIME_DIR=str(tmp / "runtime"),
+               JUPYTER_DATA_DIR=str(tmp / "data"), **(environment or {}))
+    arguments = (f"--no-browser --ServerApp.ip=127.0.0.1 --port={port} --IdentityProvider.token={token} "
+                 f"--LabApp.user_settings_dir={folder} --LabApp.extension_manager=readonly")
+    log_path = tmp / "server.log"
+    log = log_path.open("w")
+    server = subprocess.Popen(["make", "-s", "--no-print-directory", "-o", ".venv/.installed-stamp", "lab",
+                               f"LAB_ROOT={root}", *make_arguments, f"LAB_ARGS={arguments}"],
+                              cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    url = f"http://127.0.0.1:{port}/"
+    try:
+        deadline = time.monotonic() + start_timeout_s
+        while True:
+            try:
+                urllib.request.urlopen(f"{url}api/status?token={token}", timeout=1)
+                break
+            except OSError:
+                if server.poll() is not None or time.monotonic() > deadline:
+                    pytest.fail("make lab did not start:\n" + log_path.read_text()[-2000:])
+                time.sleep(0.2)
+        yield url, token, log_path
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        try:
+            server.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            os.killpg(server.pid, signal.SIGKILL)
+            server.wait()
+        log.close()
+
+
 # The built book served on 127.0.0.1 and one headless Chromium, shared by every browser test module
 # (tests/test_browser.py, tests/test_explorer_browser.py): playwright's sync API runs one instance per thread.
 @contextlib.contextmanager
 def serve_directory(directory):
     """``directory`` served over HTTP on a free port of 127.0.0.1; yields the base URL."""
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
+    port = free_port()
     server = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1",
                                "--directory", str(directory)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     url = f"http://127.0.0.1:{port}/"

@@ -149,3 +149,76 @@ def test_an_edited_kernel_takes_effect_with_numbas_cache_warm_and_no_old_sweep_i
     shutil.copytree(package, fresh / "tetherlib", ignore=ignore)
     edit(fresh)
     assert run(fresh) == dict(edited, package=str(fresh / "tetherlib" / "__init__.py"), computed=0)
+
+
+SHARED_RUN = """
+import json, tetherlib
+from tetherlib.core import _numba
+compiled = []
+with _numba.compiles_announced(lambda: compiled.append(True)):
+    result = tetherlib.deployment_map(2.0, 1.4, step_deg=30)
+print(json.dumps({"package": tetherlib.__file__, "compiled": bool(compiled), "steps": int(result.steps.sum()),
+                  "ad": result.average_deployment.hex()}))
+"""
+
+
+@pytest.mark.slow
+def test_two_copies_of_the_package_share_numbas_cache_and_an_edited_copy_does_not(tmp_path):
+    """Two copies of the package in different folders, their files with different times, one NUMBA_CACHE_DIR (a
+    fresh clone beside an old one): the second loads the dispatcher the first compiled, with the same bits; a copy
+    with one kernel constant edited compiles its own and integrates with the new value; the first still loads."""
+    package = pathlib.Path(tetherlib.__file__).parent
+    ignore = shutil.ignore_patterns("__pycache__", "studies", "*.nbi", "*.nbc")
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_DISABLE_JIT", "PYTHONPATH")}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
+    copies = {name: tmp_path / name for name in ("old", "clone", "edited")}
+    for name, root in copies.items():
+        shutil.copytree(package, root / "tetherlib", ignore=ignore)
+    for path in (copies["old"] / "tetherlib").rglob("*.py"):
+        os.utime(path, (1.0e9, 1.0e9))  # 2001: another mtime than the clone's, as after a fresh clone
+    stepper = copies["edited"] / "tetherlib" / "core" / "stepper.py"
+    assert stepper.read_text().count("SAFETY = 0.9\n") == 1
+    stepper.write_text(stepper.read_text().replace("SAFETY = 0.9\n", "SAFETY = 0.8\n"))
+
+    def run(name):
+        done = subprocess.run([sys.executable, "-c", SHARED_RUN], cwd=tmp_path,
+                              env=dict(env, PYTHONPATH=str(copies[name])), capture_output=True, text=True,
+                              timeout=300, check=True)
+        report = json.loads(done.stdout)
+        assert report.pop("package") == str(copies[name] / "tetherlib" / "__init__.py")
+        return report
+
+    old = run("old")
+    assert old["compiled"] and list((tmp_path / "numba").rglob("*.nbi"))
+    assert run("clone") == dict(old, compiled=False)
+    edited = run("edited")
+    assert edited["compiled"] and edited["steps"] != old["steps"]
+    assert run("old") == dict(old, compiled=False)
+    assert not list((copies["old"] / "tetherlib").rglob("*.nbi"))  # under NUMBA_CACHE_DIR only
+
+
+@pytest.mark.slow
+def test_kernels_compiled_as_plain_njit_functions_are_never_loaded_where_they_are_compiled_in_place(tmp_path):
+    """A map with ``TETHERLIB_PLAIN_NJIT=1`` (the fallback for a numba whose internals are not as expected: other
+    machine code, numba's default error model, no vector lanes), then one in the usual mode, same sources, same
+    cache folder (the package's ``__pycache__``; the folder under ``NUMBA_CACHE_DIR`` has the same file names): the
+    usual run compiles its own dispatcher, which the next usual run loads, with the same bits."""
+    package = pathlib.Path(tetherlib.__file__).parent
+    ignore = shutil.ignore_patterns("__pycache__", "studies", "*.nbi", "*.nbc")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT", "PYTHONPATH", "TETHERLIB_PLAIN_NJIT")}
+    shutil.copytree(package, tmp_path / "copy" / "tetherlib", ignore=ignore)
+    env["PYTHONPATH"] = str(tmp_path / "copy")
+
+    def run(**extra):
+        done = subprocess.run([sys.executable, "-c", SHARED_RUN], cwd=tmp_path, env=dict(env, **extra),
+                              capture_output=True, text=True, timeout=300, check=True)
+        report = json.loads(done.stdout)
+        report.pop("package")
+        return report
+
+    plain = run(TETHERLIB_PLAIN_NJIT="1")
+    assert plain["compiled"]
+    inline = run()
+    assert inline == dict(plain, compiled=True)
+    assert run() == dict(plain, compiled=False)

@@ -196,9 +196,10 @@ def test_no_cpu_dispatcher_is_reachable_from_the_cuda_build():
     assert {"deploy_one", "deploy", "_f", "rhs", "rhs_cartesian", "rhs_exact", "rhs_massive", "rhs_eccentric", "orbit_phase",
             "rhs_eccentric_exact", "_inverse_cube_excess",
             "cartesian_from_spherical", "initial_step", "_locate", "_crossing", "_dense_state",
-            "_event_value", "_dense_coefficients", "_times", "_plus_times", "_rms_norm", "_all_finite"} <= set(built)
+            "_event_value", "_dense_coefficients", "_times", "_plus_times", "_rms_norm", "_all_finite", "_start",
+            "_attempt", "_step_event", "_event_suspected", "_shrunk_step", "_grown_step", "_step_underflows"} <= set(built)
     # ... and the check sees a CPU dispatcher where there is one: the source kernels themselves.
-    assert "deploy.initial_step" in _cpu_dispatchers_reachable(stepper.deploy.py_func)
+    assert "deploy._start" in _cpu_dispatchers_reachable(stepper.deploy.py_func)
     assert "_deploy_many_kernel.deploy_one" in _cpu_dispatchers_reachable(gpu._deploy_many_kernel)
 
 

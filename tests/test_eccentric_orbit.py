@@ -125,18 +125,9 @@ def scipy_deploy(lp0, tension, pitch_deg, roll_deg, eccentricity, anomaly_deg, d
         rate = centre_of_mass(eccentricity, y[6], 1.0 / exact[0] if exact else 1.0)[2]
         return np.concatenate([y[3:6], acceleration, [rate]])
 
-    def stop(_, y):
-        return y[0] * y[3] + y[1] * y[4] + y[2] * y[5]
-
-    def full(_, y):
-        return math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2) - 1.0
-
-    stop.terminal, stop.direction = True, -1
-    full.terminal, full.direction = True, 1
-    pitch, roll = math.radians(pitch_deg), math.radians(roll_deg)
-    e = np.array([math.cos(pitch) * math.cos(roll), math.sin(pitch) * math.cos(roll), math.sin(roll)])
-    y0 = np.concatenate([tetherlib.INITIAL_LENGTH * e, lp0 * e, [math.radians(anomaly_deg)]])
-    run = solve_ivp(rhs, (0.0, 50.0), y0, method="DOP853", events=(stop, full), max_step=0.02, **TIGHT)
+    y0 = np.concatenate([full_physics.released_state(lp0, pitch_deg, roll_deg), [math.radians(anomaly_deg)]])
+    run = solve_ivp(rhs, (0.0, 50.0), y0, method="DOP853", events=full_physics.terminal_events(), max_step=0.02,
+                    **TIGHT)
     if run.t_events[1].size:
         return 1.0, tetherlib.FULL, run.t_events[1][0], run.y_events[1][0]
     return float(np.linalg.norm(run.y_events[0][0][:3])), tetherlib.STOPPED, run.t_events[0][0], run.y_events[0][0]

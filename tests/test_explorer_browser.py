@@ -14,6 +14,7 @@ import base64
 import contextlib
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -191,6 +192,23 @@ def test_dimensional_panel_and_step_choice(browser, site):
         shown = last_map(page)
         assert shown["n"] == 73
         assert_same_map(shown, library_map(shown))
+
+
+def test_the_book_page_maps_over_its_workers(browser, site):
+    """The static page's explorer splits its maps over Web Workers (one per reported core, at most
+    MAX_WORKERS) made from the module the page embeds, and its 1° map is still the library's to the bit."""
+    with explorer(browser, site) as (page, view):
+        cores = page.evaluate("() => navigator.hardwareConcurrency")
+        cap = int(re.search(r"MAX_WORKERS = (\d+);", explorer_module.ESM.read_text()).group(1))
+        assert last_map(page)["workers"] == min(cores, cap) >= 1
+        view.locator(".tl-step").select_option("1")
+        page.wait_for_function("s => document.querySelector(s).tetherlibLastMap.stepDeg === 1", arg=ROOT_SELECTOR,
+                               timeout=60000)
+        shown = last_map(page)
+        assert shown["n"] == 181 and shown["workers"] == min(cores, cap)
+        assert_same_map(shown, library_map(shown))
+        assert view.locator(".tl-point").text_content().endswith(f"on {shown['workers']} worker" +
+                                                                 ("s" if shown["workers"] > 1 else ""))
 
 
 def test_usable_at_390_px(browser, site):

@@ -14,15 +14,11 @@ import contextlib
 import json
 import os
 import re
-import secrets
-import signal
-import socket
-import subprocess
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
+from conftest import make_lab, page_with_errors, run_lab_cell
 
 import tetherlib
 
@@ -51,55 +47,18 @@ def lab_copy(folder):
     (folder / CHAPTER.name).write_text(json.dumps(notebook))
 
 
-def free_port():
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 @contextlib.contextmanager
 def jupyterlab(tmp_path):
     """``make lab`` on a temporary root folder; yields (base URL, token); stops the server on leaving."""
-    root, settings = tmp_path / "root", tmp_path / "settings"
+    root = tmp_path / "root"
     root.mkdir()
     lab_copy(root)
     # every cell in the page (no windowing), no news or update checks
-    for name, values in {"@jupyterlab/notebook-extension/tracker": {"windowingMode": "none"},
-                         "@jupyterlab/apputils-extension/notification": {"fetchNews": "false",
-                                                                         "checkForUpdates": False}}.items():
-        path = settings / f"{name}.jupyterlab-settings"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(values))
-    port, token = free_port(), secrets.token_hex(16)
-    environment = dict(os.environ, JUPYTER_CONFIG_DIR=str(tmp_path / "config"),
-                       JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"), JUPYTER_DATA_DIR=str(tmp_path / "data"),
-                       PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
-    arguments = (f"--no-browser --ServerApp.ip=127.0.0.1 --port={port} --IdentityProvider.token={token} "
-                 f"--LabApp.user_settings_dir={settings} --LabApp.extension_manager=readonly")
-    log = (tmp_path / "server.log").open("w")
-    server = subprocess.Popen(["make", "-s", "--no-print-directory", "-o", ".venv/.installed-stamp", "lab",
-                               f"LAB_ROOT={root}", f"LAB_ARGS={arguments}"],
-                              cwd=ROOT, env=environment, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    url = f"http://127.0.0.1:{port}/"
-    try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                urllib.request.urlopen(f"{url}api/status?token={token}", timeout=1)
-                break
-            except OSError:
-                if server.poll() is not None or time.monotonic() > deadline:
-                    pytest.fail("JupyterLab did not start:\n" + (tmp_path / "server.log").read_text()[-2000:])
-                time.sleep(0.2)
+    settings = {"@jupyterlab/notebook-extension/tracker": {"windowingMode": "none"},
+                "@jupyterlab/apputils-extension/notification": {"fetchNews": "false", "checkForUpdates": False}}
+    path = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+    with make_lab(root, tmp_path, settings, environment={"PYTHONPATH": path}) as (url, token, _):
         yield url, token
-    finally:
-        os.killpg(server.pid, signal.SIGTERM)   # make and the server it started, nothing else
-        try:
-            server.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(server.pid, signal.SIGKILL)
-            server.wait()
-        log.close()
 
 
 def code_cell(page, text):
@@ -109,12 +68,7 @@ def code_cell(page, text):
 def run_cell(page, text):
     """Run the code cell holding ``text`` (click into it, Shift+Enter); returns its output text."""
     cell = code_cell(page, text)
-    prompt = cell.locator(".jp-InputPrompt")
-    before = prompt.text_content()
-    cell.locator(".jp-InputArea-editor").click()
-    page.keyboard.press("Shift+Enter")
-    page.wait_for_function("([p, before]) => { const t = p.textContent; return t !== before && !t.includes('*'); }",
-                           arg=[prompt.element_handle(), before], timeout=20000)
+    run_lab_cell(page, cell)
     outputs = cell.locator(".jp-OutputArea-output")
     return outputs.last.text_content() if outputs.count() else ""
 
@@ -150,13 +104,8 @@ def test_the_explorer_in_jupyterlab(browser, tmp_path):
     phases = {}
     def phase(name):
         phases[name] = time.monotonic() - started - sum(phases.values())
-    with jupyterlab(tmp_path) as (url, token):
+    with jupyterlab(tmp_path) as (url, token), page_with_errors(browser) as (page, errors):
         phase("server")
-        context = browser.new_context(viewport={"width": 1280, "height": 1000})
-        page = context.new_page()
-        errors = []
-        page.on("console", lambda message: message.type == "error" and errors.append(message.text))
-        page.on("pageerror", lambda error: errors.append(str(error)))
         try:
             page.goto(f"{url}lab/tree/{CHAPTER.name}?token={token}")
             page.wait_for_selector(".jp-Notebook .jp-CodeCell", timeout=60000)
@@ -186,6 +135,8 @@ def test_the_explorer_in_jupyterlab(browser, tmp_path):
                 box.dispatch_event("change")
             shown_pair(page, *TYPED)
             assert_readout(view, *TYPED, step_deg)
+            # computed in the page over Web Workers made from anywidget's blob-URL module
+            assert page.evaluate("() => document.querySelector('.tetherlib-explorer').tetherlibLastMap.workers") >= 1
             lp0, tension, computed_for, ad, pfd = ast.literal_eval(run_cell(page, READ_CELL))
             expected = tetherlib.deployment_map(*TYPED, step_deg)
             assert (lp0, tension) == TYPED and (computed_for["lp0"], computed_for["tension"]) == TYPED
@@ -215,5 +166,3 @@ def test_the_explorer_in_jupyterlab(browser, tmp_path):
             SHOTS.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(SHOTS / "jupyterlab_failure.png"), full_page=True)
             raise
-        finally:
-            context.close()

@@ -185,4 +185,25 @@ def test_numbas_internals_are_found_here():
     from tetherlib.core import _numba
 
     assert _numba.INLINE and _numba.OPTIMISE_ONCE and _numba.REASON == ""
+    assert _numba.FULL_PASSES_ONLY and _numba.KERNEL_COMPILER is not None
+
+
+def test_a_map_dispatcher_is_optimised_once_and_keeps_no_copy_of_an_inlined_kernel(tmp_path):
+    """The lane kernel's library, compiled in a fresh process with an empty cache: no function passes of its own,
+    the full module passes alone (it counts no references), and only the functions still called are left in it."""
+    report = ("import json, tetherlib\n"
+              "from tetherlib.core import _numba, batch\n"
+              "tetherlib.deployment_map(1.8332, 2.1891, step_deg=30.0)\n"
+              "compiled = batch.deploy_range_for(1)\n"
+              "library = compiled.overloads[compiled.signatures[0]].library\n"
+              "print(json.dumps([vars(library).get('_optimize_functions') is _numba._linked_as_lowered,\n"
+              "                  getattr(vars(library).get('_optimize_final_module'), 'func', None)\n"
+              "                  is _numba._full_passes_only,\n"
+              "                  [f.name for f in library.get_defined_functions()]]))\n")
+    run = subprocess.run([sys.executable, "-c", report], capture_output=True, text=True, check=True,
+                         env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
+    functions_passes_skipped, full_passes_only, defined = json.loads(run.stdout.splitlines()[-1])
+    assert functions_passes_skipped and full_passes_only
+    assert not any("_plus_times" in name or "_rms_norm" in name for name in defined)  # inlined, then dropped
+    assert any("deploy_lanes_linear" in name for name in defined)
     assert isinstance(stepper.deploy, type(inverse))  # a Kernel, compiled into its callers

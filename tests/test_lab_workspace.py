@@ -12,15 +12,11 @@ The explorer's copy has a coarser background map (``log_points``) and one cell a
 with ``view.set`` and compares what it reads back, in the same cell, with :func:`tetherlib.deployment_map`.
 """
 
-import contextlib
 import hashlib
 import json
-import os
 import re
 import secrets
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 import time
@@ -28,6 +24,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from conftest import make_lab, page_with_errors, run_lab_cell
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
@@ -181,12 +178,6 @@ def test_glue_is_formatted_as_myst_nb_formats_it():
 
 # ---- the real JupyterLab ---------------------------------------------------------------------------------------
 
-def free_port():
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 def git_state():
     status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT, capture_output=True,
                             text=True, check=True).stdout
@@ -219,50 +210,14 @@ def lab(browser, tmp_path_factory):
     for name in ("01_model.ipynb", "05_explorer.ipynb"):
         (workspace / name).chmod(0o644)
     (workspace / "02_dimensional.ipynb").unlink()       # make lab copies it again
-    settings = tmp / "settings"
-    for name, values in {"@jupyterlab/notebook-extension/tracker": {"windowingMode": "none"},
-                         "@jupyterlab/docmanager-extension/plugin": {"autosaveInterval": 3}}.items():
-        path = settings / f"{name}.jupyterlab-settings"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(values))
-    port, token = free_port(), secrets.token_hex(16)
-    environment = dict(os.environ, JUPYTER_CONFIG_DIR=str(tmp / "config"), JUPYTER_RUNTIME_DIR=str(tmp / "runtime"),
-                       JUPYTER_DATA_DIR=str(tmp / "data"))
-    arguments = (f"--no-browser --ServerApp.ip=127.0.0.1 --port={port} --IdentityProvider.token={token} "
-                 f"--LabApp.user_settings_dir={settings} --LabApp.extension_manager=readonly")
-    log_path = tmp / "server.log"
-    log = log_path.open("w")
-    server = subprocess.Popen(["make", "-s", "--no-print-directory", "-o", ".venv/.installed-stamp", "lab",
-                               f"LAB_ROOT={workspace}", f"LAB_WORKSPACES={tmp / 'workspaces'}", f"LAB_ARGS={arguments}"],
-                              cwd=ROOT, env=environment, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    url = f"http://127.0.0.1:{port}/"
-    context = None
+    settings = {"@jupyterlab/notebook-extension/tracker": {"windowingMode": "none"},
+                "@jupyterlab/docmanager-extension/plugin": {"autosaveInterval": 3}}
     try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                urllib.request.urlopen(f"{url}api/status?token={token}", timeout=1)
-                break
-            except OSError:
-                if server.poll() is not None or time.monotonic() > deadline:
-                    pytest.fail("make lab did not start:\n" + log_path.read_text()[-2000:])
-                time.sleep(0.2)
-        context = browser.new_context(viewport={"width": 1280, "height": 1000})
-        page = context.new_page()
-        errors = []
-        page.on("console", lambda message: message.type == "error" and errors.append(message.text))
-        page.on("pageerror", lambda error: errors.append(str(error)))
-        yield dict(page=page, url=url, token=token, workspace=workspace, before=before, errors=errors, log=log_path)
+        with make_lab(workspace, tmp, settings, [f"LAB_WORKSPACES={tmp / 'workspaces'}"],
+                      start_timeout_s=60) as (url, token, log_path), page_with_errors(browser) as (page, errors):
+            yield dict(page=page, url=url, token=token, workspace=workspace, before=before, errors=errors,
+                       log=log_path)
     finally:
-        if context is not None:
-            context.close()
-        os.killpg(server.pid, signal.SIGTERM)   # make and the server it started, nothing else
-        try:
-            server.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(server.pid, signal.SIGKILL)
-            server.wait()
-        log.close()
         shutil.rmtree(workspace, ignore_errors=True)
         if made_lab:
             shutil.rmtree(ROOT / "lab", ignore_errors=True)
@@ -398,11 +353,6 @@ def test_a_pair_set_from_python_reads_back_in_the_same_cell(lab):
     open_and_run_all(lab, "05_explorer.ipynb", ALL_RUN, 240)     # the kernel was restarted: run it again
     shown = cell.locator(".jp-OutputArea").inner_text()
     assert "read back (True, True, True, True)" in shown, f"under Run All again: {shown[-1500:]}"
-    prompt = cell.locator(".jp-InputPrompt")
-    before = prompt.text_content()
-    cell.locator(".jp-InputArea-editor").click()
-    page.keyboard.press("Shift+Enter")
-    page.wait_for_function("([p, b]) => p.textContent !== b && !p.textContent.includes('*')",
-                           arg=[prompt.element_handle(), before], timeout=60000)
+    run_lab_cell(page, cell, timeout_ms=60000)
     shown = cell.locator(".jp-OutputArea").inner_text()
     assert shown.strip().endswith("read back (True, True, True, True)"), f"run again: {shown[-1500:]}"

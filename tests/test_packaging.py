@@ -80,7 +80,7 @@ def test_the_wheel_holds_the_library_and_its_javascript_not_the_books_studies(wh
     assert {"tetherlib/__init__.py", "tetherlib/cli.py", "tetherlib/core/stepper.py", "tetherlib/explorer.py",
             "tetherlib/explorer.js", "tetherlib/data/explorer_background.npz"} <= package
     assert not [name for name in names if "studies" in name]
-    assert wheel.name == f"tetherlib-{tetherlib.__version__}-py3-none-any.whl" and tetherlib.__version__ == "0.4.0"
+    assert wheel.name == f"tetherlib-{tetherlib.__version__}-py3-none-any.whl" and tetherlib.__version__ == "0.5.0"
 
 
 def test_the_wheel_declares_its_extras_and_the_tested_numba_range(wheel):

@@ -178,19 +178,14 @@ def flagged(block):
     return found
 
 
-NOT_YET_HELD = {"14_eccentric_orbit"}
-"""Chapters written before these rules reached them: chapter 14 (issue 32) still types some of its numbers and
-globs its glue names; until they are glued it is left out here (issue 32 stays open for it)."""
-
-
-def held_notebooks():
-    """The chapters these rules hold (every notebook of book/ but :data:`NOT_YET_HELD`)."""
-    return [path for path in sorted((ROOT / "book").glob("*.ipynb")) if path.stem not in NOT_YET_HELD]
+def notebooks():
+    """Every notebook of book/: chapters, appendices, front page and figure index."""
+    return sorted((ROOT / "book").glob("*.ipynb"))
 
 
 def sources():
     """(where, markdown) for every markdown cell, figure caption and markdown page of the book."""
-    for path in held_notebooks():
+    for path in notebooks():
         notebook = json.loads(path.read_text())
         for index, cell in enumerate(notebook["cells"]):
             if cell["cell_type"] == "markdown":
@@ -329,7 +324,7 @@ def _glue_references(text):
 def test_every_glued_name_is_glued_by_its_notebook():
     """A ``{glue:…}`name``` in a notebook's markdown, captions or generated text names a value its own code glues."""
     missing = []
-    for path in held_notebooks():
+    for path in notebooks():
         notebook = json.loads(path.read_text())
         used = set()
         for cell in notebook["cells"]:
@@ -343,7 +338,7 @@ def test_no_notebook_glues_a_name_twice():
     """Each glued name is glued by one call of its notebook (myst-nb warns on a duplicate key, and the book is
     built with warnings as errors)."""
     twice = []
-    for path in sorted((ROOT / "book").glob("*.ipynb")):
+    for path in notebooks():
         calls = _glue_calls(json.loads(path.read_text()))
         twice += [f"{path.name}: {name}" for name in sorted(set(calls)) if calls.count(name) > 1]
     assert not twice, "\n".join(twice)

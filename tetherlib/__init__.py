@@ -26,7 +26,7 @@ The generators behind the book's chapters are the book's, not the package's: the
 optional extras.
 """
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 from ._environment import checked_numba_threads
 
@@ -34,12 +34,40 @@ checked_numba_threads()  # before numba reads it
 
 from .core.constants import EARTH_MU_M3PS2, EARTH_RADIUS_M, INITIAL_LENGTH, STANDARD_GRAVITY_MPS2
 from .core.stepper import FAILED, FULL, STOPPED
-from .full_deployment import full_deployment_speed, onset_speed, polar_final_length
 from .maps import DeploymentMap, attitude_grid, deploy_attitudes, deployment_map
 from .options import DEFAULT_ATOL, DEFAULT_RTOL
-from .parameters import effective_mass, orbital_rate, to_dimensional, to_nondimensional, to_nondimensional_drag
-from .sweeps import Sweep, log_values, sweep
-from .trajectory import Trajectory, trajectory
+from .trajectory import Trajectory, trajectory  # not lazy: the submodule's name is also the function's
+
+_LAZY = {
+    "full_deployment_speed": "full_deployment", "onset_speed": "full_deployment",
+    "polar_final_length": "full_deployment",
+    "effective_mass": "parameters", "orbital_rate": "parameters", "to_dimensional": "parameters",
+    "to_nondimensional": "parameters", "to_nondimensional_drag": "parameters",
+    "Sweep": "sweeps", "log_values": "sweeps", "sweep": "sweeps",
+}
+"""Public names imported on first use (PEP 562), name → submodule: a first map needs none of them, and the sweeps
+bring the disk cache and the Dask code with them."""
+
+_LAZY_MODULES = {"full_deployment", "parameters", "sweeps", "cache", "distributed", "_streams"}
+"""Submodules that ``import tetherlib`` used to load and no longer does: ``tetherlib.sweeps`` etc. still work."""
+
+
+def __getattr__(name):
+    """A public name of :data:`_LAZY` (or any submodule, e.g. ``tetherlib.sweeps``), imported on first use."""
+    import importlib
+
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    if name in _LAZY_MODULES:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "EARTH_MU_M3PS2", "EARTH_RADIUS_M", "INITIAL_LENGTH", "STANDARD_GRAVITY_MPS2",

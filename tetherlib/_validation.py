@@ -25,6 +25,9 @@ def check_number(name, value, low=-math.inf, high=math.inf, low_open=False, high
 
     The interval is ``[low, high]``; ``low_open``/``high_open`` exclude an end.
     """
+    if type(value) is float and value - value == 0.0 and (low < value if low_open else low <= value) and (
+            value < high if high_open else value <= high):
+        return value  # the common case (a finite float inside), without the ABC checks and the message's interval
     interval = _interval(low, high, low_open, high_open)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (Real, np.floating, np.integer)):
         raise ValueError(f"{name} must be a real number in {interval}, got {_short(value)}")
@@ -323,22 +326,29 @@ def check_kernel_range(lp0, tension, drag, atol, names=None, factors=(1.0, 1.0))
     integrator's L̃′₀ and T̃₀ are at most, per unit of the ones given (a release on an ellipse:
     :func:`tetherlib.orbit.release_factors`); the bounds are divided by them.
     """
-    names = {"lp0": "lp0", "tension": "tension", "drag": "drag", "atol": "atol", **(names or {})}
     limits = kernel_limits(atol)
     if factors != (1.0, 1.0):
         speed, pull = factors
         limits = {"lp0": limits["lp0"] / speed, "tension": limits["tension"] / pull,
                   "drag_speed_sq": limits["drag_speed_sq"] / (speed * speed)}
+    if type(lp0) is float and type(tension) is float:  # one pair (a map's): no arrays to make
+        low = high = lp0
+        highest_tension = tension
+    else:
+        lp0 = np.asarray(lp0, dtype=float)
+        low, high = float(lp0.min()), float(lp0.max())
+        highest_tension = float(np.asarray(tension, dtype=float).max())
+    if not (low < SQRT_TINY or high > limits["lp0"] or highest_tension > limits["tension"]
+            or drag * high * high > limits["drag_speed_sq"]):
+        return
+    names = {"lp0": "lp0", "tension": "tension", "drag": "drag", "atol": "atol", **(names or {})}
     why = f"(the range the integrator handles at {names['atol']}={atol:g}; see tetherlib._validation.kernel_limits)"
-    lp0 = np.asarray(lp0, dtype=float)
-    tension = np.asarray(tension, dtype=float)
-    low, high = float(lp0.min()), float(lp0.max())
     if low < SQRT_TINY or high > limits["lp0"]:
         value = low if low < SQRT_TINY else high
         raise ValueError(f"{names['lp0']} must be in [{SQRT_TINY:.3g}, {limits['lp0']:.3g}] {why}, got {value!r}")
-    if float(tension.max()) > limits["tension"]:
+    if highest_tension > limits["tension"]:
         raise ValueError(f"{names['tension']} must be in [0, {limits['tension']:.3g}] {why}, "
-                         f"got {float(tension.max())!r}")
+                         f"got {highest_tension!r}")
     if drag * high * high > limits["drag_speed_sq"]:
         bound = limits["drag_speed_sq"] / (high * high)
         raise ValueError(f"{names['drag']} must be in [0, {bound:.3g}] at {names['lp0']} up to {high:g} {why}, "

@@ -21,21 +21,27 @@ export function makeKernel(M) {
           ROOT_ITERATIONS, STOPPED, FULL, FAILED, POLE_COS } = M;
   const [P10, P11, P12, P13] = M.P1, [P30, P31, P32, P33] = M.P3, [P40, P41, P42, P43] = M.P4;
   const [P50, P51, P52, P53] = M.P5, [P60, P61, P62, P63] = M.P6, [P70, P71, P72, P73] = M.P7;
-  const k1 = new Float64Array(6), k7 = new Float64Array(6), y = new Float64Array(6), yNew = new Float64Array(6);
-  const k2 = new Float64Array(6), k3 = new Float64Array(6), k4 = new Float64Array(6), k5 = new Float64Array(6);
+  const k1 = new Float64Array(6), k7 = new Float64Array(6), y = new Float64Array(6);
+  const k3 = new Float64Array(6), k4 = new Float64Array(6), k5 = new Float64Array(6);
   const k6 = new Float64Array(6), work = new Float64Array(6), dense = new Float64Array(6);
   const q = new Float64Array(24);   // q[4 i + j]: coefficient j of component i of the continuous extension
 
-  // equations.rhs_cartesian
-  function rhs(s, tension, drag, out) {
-    const x = s[0], yy = s[1], z = s[2], vx = s[3], vy = s[4], vz = s[5];
+  // equations.rhs_cartesian: the pull T̃/L̃ and the three accelerations (the velocities are the state's own);
+  // the step loop of `deploy` writes the same expressions out on its scalars.
+  function pullOf(x, yy, z, vx, vy, vz, tension, drag) {
     const length = Math.sqrt(x * x + yy * yy + z * z);
     const lengthRate = (x * vx + yy * vy + z * vz) / length;
-    const pull = (tension + drag * lengthRate * lengthRate) / length;
-    out[0] = vx; out[1] = vy; out[2] = vz;
-    out[3] = 2.0 * vy + 3.0 * x - pull * x;
-    out[4] = -2.0 * vx - pull * yy;
-    out[5] = -z - pull * z;
+    return (tension + drag * lengthRate * lengthRate) / length;
+  }
+  const accelerationX = (pull, x, vy) => 2.0 * vy + 3.0 * x - pull * x;
+  const accelerationY = (pull, yy, vx) => -2.0 * vx - pull * yy;
+  const accelerationZ = (pull, z) => -z - pull * z;
+  function rhs(s, tension, drag, out) {
+    const pull = pullOf(s[0], s[1], s[2], s[3], s[4], s[5], tension, drag);
+    out[0] = s[3]; out[1] = s[4]; out[2] = s[5];
+    out[3] = accelerationX(pull, s[0], s[4]);
+    out[4] = accelerationY(pull, s[1], s[3]);
+    out[5] = accelerationZ(pull, s[2]);
   }
 
   // equations.cartesian_from_spherical of (L, L', θ, θ', φ, φ')
@@ -94,11 +100,13 @@ export function makeKernel(M) {
     }
     return dense;
   }
-  const lengthOf = s => Math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+  // the same on scalars: |r|, a quantity with the sign of L' (r · v) and stepper._rate_slope (d(r · v)/dt)
+  const lengthOf3 = (x, yy, z) => Math.sqrt(x * x + yy * yy + z * z);
+  const rateOf = (x, yy, z, vx, vy, vz) => x * vx + yy * vy + z * vz;
+  const slopeOf = (x, yy, z, vx, vy, vz, ax, ay, az) => vx * vx + vy * vy + vz * vz + x * ax + yy * ay + z * az;
+  const lengthOf = s => lengthOf3(s[0], s[1], s[2]);
   // stepper._event_value: which = 0, a quantity with the sign of L'; which = 1, L − 1
-  const eventValue = (s, which) => (which === 1 ? lengthOf(s) - 1.0 : s[0] * s[3] + s[1] * s[4] + s[2] * s[5]);
-  // stepper._rate_slope
-  const rateSlope = (s, d) => s[3] * s[3] + s[4] * s[4] + s[5] * s[5] + s[0] * d[3] + s[1] * d[4] + s[2] * d[5];
+  const eventValue = (s, which) => (which === 1 ? lengthOf(s) - 1.0 : rateOf(s[0], s[1], s[2], s[3], s[4], s[5]));
 
   // stepper._lowest_rate (golden-section search); returns σ and sets lowestValue
   let lowestValue = 0.0;
@@ -165,51 +173,108 @@ export function makeKernel(M) {
     return crossing(1, 0.0, sigma, eventValue(y, 1), excess);
   }
 
-  const finite6 = v => Number.isFinite(v[0]) && Number.isFinite(v[1]) && Number.isFinite(v[2]) &&
-    Number.isFinite(v[3]) && Number.isFinite(v[4]) && Number.isFinite(v[5]);
-  function scaledSquare(v, a, b, rtol, atol) {
-    const scale = atol + rtol * pyMax(Math.abs(a), Math.abs(b));
-    return (v / scale) * (v / scale);
-  }
+  const finite = Number.isFinite;
+  function store(s, v0, v1, v2, v3, v4, v5) { s[0] = v0; s[1] = v1; s[2] = v2; s[3] = v3; s[4] = v4; s[5] = v5; }
 
   const result = { finalLength: NaN, outcome: FAILED, accepted: 0, finalTime: 0.0 };
 
   // stepper.deploy(cartesian=True, event_checks=0, max_step=inf).  `record` (or null) receives
   // record(t, state) at the start, at every accepted step and at the event, and
   // record(t, state, true) for `samples` points of the continuous extension inside each step.
+  // The step loop keeps the state and the stages in local scalars (no array is read or written, nothing
+  // allocated); they go to the arrays above only for the dense output (an event, or `record`).
   function deploy(lp0, tension, drag, pitch, roll, initialLength, rtol, atol, maxSteps, record, samples) {
     cartesianFromSpherical(initialLength, lp0, pitch, 0.0, roll, 0.0, y);
     rhs(y, tension, drag, k1);
     let t = 0.0;
     if (record) record(t, y, false);
     let h = initialStep(y, k1, tension, drag, rtol, atol);
+    let y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
+    let a0 = k1[0], a1 = k1[1], a2 = k1[2], a3 = k1[3], a4 = k1[4], a5 = k1[5];
     let accepted = 0, rejectedLast = false;
     for (let attempt = 0; attempt < maxSteps; attempt++) {
-      if (h <= 10.0 * 2.220446049250313e-16 * pyMax(Math.abs(t), 1e-300) || !Number.isFinite(h)) break;
-      for (let i = 0; i < 6; i++) work[i] = y[i] + h * A21 * k1[i];
-      rhs(work, tension, drag, k2);
-      for (let i = 0; i < 6; i++) work[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-      rhs(work, tension, drag, k3);
-      for (let i = 0; i < 6; i++) work[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-      rhs(work, tension, drag, k4);
-      for (let i = 0; i < 6; i++) work[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-      rhs(work, tension, drag, k5);
-      for (let i = 0; i < 6; i++) {
-        work[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-      }
-      rhs(work, tension, drag, k6);
-      for (let i = 0; i < 6; i++) {
-        yNew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-      }
-      rhs(yNew, tension, drag, k7);
-      let total = 0.0;
-      for (let i = 0; i < 6; i++) {
-        const error = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-        total = i === 0 ? scaledSquare(error, y[i], yNew[i], rtol, atol)
-          : total + scaledSquare(error, y[i], yNew[i], rtol, atol);
-      }
+      let length, lengthRate, pull, magnitude, larger, scaled, total;
+      if (h <= 10.0 * 2.220446049250313e-16 * pyMax(Math.abs(t), 1e-300) || !finite(h)) break;
+      let w0 = y0 + h * A21 * a0, w1 = y1 + h * A21 * a1, w2 = y2 + h * A21 * a2;
+      let w3 = y3 + h * A21 * a3, w4 = y4 + h * A21 * a4, w5 = y5 + h * A21 * a5;
+      length = Math.sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+      lengthRate = (w0 * w3 + w1 * w4 + w2 * w5) / length;
+      pull = (tension + drag * lengthRate * lengthRate) / length;
+      const b0 = w3, b1 = w4, b2 = w5;
+      const b3 = 2.0 * w4 + 3.0 * w0 - pull * w0, b4 = -2.0 * w3 - pull * w1, b5 = -w2 - pull * w2;
+      w0 = y0 + h * (A31 * a0 + A32 * b0); w1 = y1 + h * (A31 * a1 + A32 * b1); w2 = y2 + h * (A31 * a2 + A32 * b2);
+      w3 = y3 + h * (A31 * a3 + A32 * b3); w4 = y4 + h * (A31 * a4 + A32 * b4); w5 = y5 + h * (A31 * a5 + A32 * b5);
+      length = Math.sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+      lengthRate = (w0 * w3 + w1 * w4 + w2 * w5) / length;
+      pull = (tension + drag * lengthRate * lengthRate) / length;
+      const c0 = w3, c1 = w4, c2 = w5;
+      const c3 = 2.0 * w4 + 3.0 * w0 - pull * w0, c4 = -2.0 * w3 - pull * w1, c5 = -w2 - pull * w2;
+      w0 = y0 + h * (A41 * a0 + A42 * b0 + A43 * c0);
+      w1 = y1 + h * (A41 * a1 + A42 * b1 + A43 * c1);
+      w2 = y2 + h * (A41 * a2 + A42 * b2 + A43 * c2);
+      w3 = y3 + h * (A41 * a3 + A42 * b3 + A43 * c3);
+      w4 = y4 + h * (A41 * a4 + A42 * b4 + A43 * c4);
+      w5 = y5 + h * (A41 * a5 + A42 * b5 + A43 * c5);
+      length = Math.sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+      lengthRate = (w0 * w3 + w1 * w4 + w2 * w5) / length;
+      pull = (tension + drag * lengthRate * lengthRate) / length;
+      const d0 = w3, d1 = w4, d2 = w5;
+      const d3 = 2.0 * w4 + 3.0 * w0 - pull * w0, d4 = -2.0 * w3 - pull * w1, d5 = -w2 - pull * w2;
+      w0 = y0 + h * (A51 * a0 + A52 * b0 + A53 * c0 + A54 * d0);
+      w1 = y1 + h * (A51 * a1 + A52 * b1 + A53 * c1 + A54 * d1);
+      w2 = y2 + h * (A51 * a2 + A52 * b2 + A53 * c2 + A54 * d2);
+      w3 = y3 + h * (A51 * a3 + A52 * b3 + A53 * c3 + A54 * d3);
+      w4 = y4 + h * (A51 * a4 + A52 * b4 + A53 * c4 + A54 * d4);
+      w5 = y5 + h * (A51 * a5 + A52 * b5 + A53 * c5 + A54 * d5);
+      length = Math.sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+      lengthRate = (w0 * w3 + w1 * w4 + w2 * w5) / length;
+      pull = (tension + drag * lengthRate * lengthRate) / length;
+      const e0 = w3, e1 = w4, e2 = w5;
+      const e3 = 2.0 * w4 + 3.0 * w0 - pull * w0, e4 = -2.0 * w3 - pull * w1, e5 = -w2 - pull * w2;
+      w0 = y0 + h * (A61 * a0 + A62 * b0 + A63 * c0 + A64 * d0 + A65 * e0);
+      w1 = y1 + h * (A61 * a1 + A62 * b1 + A63 * c1 + A64 * d1 + A65 * e1);
+      w2 = y2 + h * (A61 * a2 + A62 * b2 + A63 * c2 + A64 * d2 + A65 * e2);
+      w3 = y3 + h * (A61 * a3 + A62 * b3 + A63 * c3 + A64 * d3 + A65 * e3);
+      w4 = y4 + h * (A61 * a4 + A62 * b4 + A63 * c4 + A64 * d4 + A65 * e4);
+      w5 = y5 + h * (A61 * a5 + A62 * b5 + A63 * c5 + A64 * d5 + A65 * e5);
+      length = Math.sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+      lengthRate = (w0 * w3 + w1 * w4 + w2 * w5) / length;
+      pull = (tension + drag * lengthRate * lengthRate) / length;
+      const f0 = w3, f1 = w4, f2 = w5;
+      const f3 = 2.0 * w4 + 3.0 * w0 - pull * w0, f4 = -2.0 * w3 - pull * w1, f5 = -w2 - pull * w2;
+      const n0 = y0 + h * (B1 * a0 + B3 * c0 + B4 * d0 + B5 * e0 + B6 * f0);
+      const n1 = y1 + h * (B1 * a1 + B3 * c1 + B4 * d1 + B5 * e1 + B6 * f1);
+      const n2 = y2 + h * (B1 * a2 + B3 * c2 + B4 * d2 + B5 * e2 + B6 * f2);
+      const n3 = y3 + h * (B1 * a3 + B3 * c3 + B4 * d3 + B5 * e3 + B6 * f3);
+      const n4 = y4 + h * (B1 * a4 + B3 * c4 + B4 * d4 + B5 * e4 + B6 * f4);
+      const n5 = y5 + h * (B1 * a5 + B3 * c5 + B4 * d5 + B5 * e5 + B6 * f5);
+      length = Math.sqrt(n0 * n0 + n1 * n1 + n2 * n2);
+      lengthRate = (n0 * n3 + n1 * n4 + n2 * n5) / length;
+      pull = (tension + drag * lengthRate * lengthRate) / length;
+      const g0 = n3, g1 = n4, g2 = n5;
+      const g3 = 2.0 * n4 + 3.0 * n0 - pull * n0, g4 = -2.0 * n3 - pull * n1, g5 = -n2 - pull * n2;
+      // the rms norm of the error estimate h Σ E_i k_i, each component over atol + rtol max(|y|, |y_new|)
+      magnitude = Math.abs(y0); larger = Math.abs(n0); if (larger > magnitude) magnitude = larger;
+      scaled = h * (E1 * a0 + E3 * c0 + E4 * d0 + E5 * e0 + E6 * f0 + E7 * g0) / (atol + rtol * magnitude);
+      total = scaled * scaled;
+      magnitude = Math.abs(y1); larger = Math.abs(n1); if (larger > magnitude) magnitude = larger;
+      scaled = h * (E1 * a1 + E3 * c1 + E4 * d1 + E5 * e1 + E6 * f1 + E7 * g1) / (atol + rtol * magnitude);
+      total += scaled * scaled;
+      magnitude = Math.abs(y2); larger = Math.abs(n2); if (larger > magnitude) magnitude = larger;
+      scaled = h * (E1 * a2 + E3 * c2 + E4 * d2 + E5 * e2 + E6 * f2 + E7 * g2) / (atol + rtol * magnitude);
+      total += scaled * scaled;
+      magnitude = Math.abs(y3); larger = Math.abs(n3); if (larger > magnitude) magnitude = larger;
+      scaled = h * (E1 * a3 + E3 * c3 + E4 * d3 + E5 * e3 + E6 * f3 + E7 * g3) / (atol + rtol * magnitude);
+      total += scaled * scaled;
+      magnitude = Math.abs(y4); larger = Math.abs(n4); if (larger > magnitude) magnitude = larger;
+      scaled = h * (E1 * a4 + E3 * c4 + E4 * d4 + E5 * e4 + E6 * f4 + E7 * g4) / (atol + rtol * magnitude);
+      total += scaled * scaled;
+      magnitude = Math.abs(y5); larger = Math.abs(n5); if (larger > magnitude) magnitude = larger;
+      scaled = h * (E1 * a5 + E3 * c5 + E4 * d5 + E5 * e5 + E6 * f5 + E7 * g5) / (atol + rtol * magnitude);
+      total += scaled * scaled;
       const errorNorm = Math.sqrt(total / 6.0);
-      if (!(Number.isFinite(errorNorm) && finite6(yNew) && finite6(k7))) {
+      if (!(finite(errorNorm) && finite(n0) && finite(n1) && finite(n2) && finite(n3) && finite(n4) && finite(n5) &&
+            finite(g3) && finite(g4) && finite(g5))) {   // g0..g2 are n3..n5
         h *= MIN_FACTOR;
         rejectedLast = true;
         continue;
@@ -220,17 +285,22 @@ export function makeKernel(M) {
         continue;
       }
       accepted += 1;
-      const rateNew = eventValue(yNew, 0), excessNew = eventValue(yNew, 1);
-      const dip = rateNew > 0.0 && excessNew < 0.0 && rateSlope(y, k1) < 0.0 && rateSlope(yNew, k7) > 0.0;
-      let sigmaEvent = 2.0, outcome = STOPPED, coefficients = false;
-      if (rateNew <= 0.0 || excessNew >= 0.0 || dip) {
+      const rateNew = rateOf(n0, n1, n2, n3, n4, n5), excessNew = lengthOf3(n0, n1, n2) - 1.0;
+      const dip = rateNew > 0.0 && excessNew < 0.0 && slopeOf(y0, y1, y2, y3, y4, y5, a3, a4, a5) < 0.0 &&
+        slopeOf(n0, n1, n2, n3, n4, n5, g3, g4, g5) > 0.0;
+      const event = rateNew <= 0.0 || excessNew >= 0.0 || dip;
+      let sigmaEvent = 2.0, outcome = STOPPED;
+      if (event || (record && samples > 0)) {   // the dense output, from the arrays
+        store(y, y0, y1, y2, y3, y4, y5); store(k1, a0, a1, a2, a3, a4, a5); store(k3, c0, c1, c2, c3, c4, c5);
+        store(k4, d0, d1, d2, d3, d4, d5); store(k5, e0, e1, e2, e3, e4, e5); store(k6, f0, f1, f2, f3, f4, f5);
+        store(k7, g0, g1, g2, g3, g4, g5);
         denseCoefficients(h);
-        coefficients = true;
+      }
+      if (event) {
         sigmaEvent = locateEvent(dip, rateNew, excessNew);
         outcome = eventOutcome;
       }
       if (record && samples > 0) {
-        if (!coefficients) denseCoefficients(h);
         const last = pyMin(sigmaEvent, 1.0);
         for (let j = 1; j <= samples; j++) {
           const sigma = last * j / (samples + 1);
@@ -246,9 +316,9 @@ export function makeKernel(M) {
         return result;
       }
       t += h;
-      y.set(yNew);
-      k1.set(k7);
-      if (record) record(t, y, false);
+      y0 = n0; y1 = n1; y2 = n2; y3 = n3; y4 = n4; y5 = n5;
+      a0 = g0; a1 = g1; a2 = g2; a3 = g3; a4 = g4; a5 = g5;
+      if (record) { store(y, y0, y1, y2, y3, y4, y5); record(t, y, false); }
       let factor;
       if (errorNorm === 0.0) factor = MAX_FACTOR;
       else factor = pyMin(MAX_FACTOR, SAFETY * Math.pow(errorNorm, ERROR_EXPONENT));
@@ -272,28 +342,36 @@ export function attitudeAngles(stepDeg) {
   return angles;
 }
 
-// maps.deployment_map with the symmetries of grid.reduce_grid: only φ₀ ≥ 0 and θ₀ ≠ −90° are integrated,
-// column −φ₀ copies column φ₀ and row −90° copies row +90°.  Rows θ₀, columns φ₀, row-major.
-export function deploymentMap(kernel, lp0, tension, stepDeg, settings) {
+// The trajectories a map integrates, with the symmetries of grid.reduce_grid: only φ₀ ≥ 0 and θ₀ ≠ −90°,
+// task t at row i = 1 + ⌊t / m⌋ (θ₀) and column j = (n − 1)/2 + t mod m (φ₀ ≥ 0), m = (n + 1)/2: row-major.
+export const taskCount = n => (n - 1) * ((n + 1) / 2);
+
+// Tasks first .. first + count − 1 of the map of (lp0, tension) at stepDeg, into `out` (or new arrays) from
+// `offset`: {finalLength, outcome, steps}.  The in-thread map and every worker run this same function.
+export function integrateTasks(kernel, lp0, tension, stepDeg, settings, first, count, out = null, offset = 0) {
   const { rtol, atol, initialLength, maxSteps, drag } = settings;
-  const angles = attitudeAngles(stepDeg), n = angles.length;
-  const finalLength = new Float64Array(n * n), outcome = new Int8Array(n * n), steps = new Int32Array(n * n);
-  const radians = Array.from(angles, a => a * (Math.PI / 180.0));
-  let trajectories = 0;
-  for (let i = 1; i < n; i++) {            // row 0 is θ₀ = −90°
-    for (let j = (n - 1) / 2; j < n; j++) {  // φ₀ ≥ 0
-      const r = kernel.deploy(lp0, tension, drag, radians[i], radians[j], initialLength, rtol, atol, maxSteps, null, 0);
-      const k = i * n + j;
-      finalLength[k] = r.finalLength; outcome[k] = r.outcome; steps[k] = r.accepted;
-      trajectories += 1;
-    }
+  const angles = attitudeAngles(stepDeg), n = angles.length, m = (n + 1) / 2;
+  const result = out || { finalLength: new Float64Array(count), outcome: new Int8Array(count), steps: new Int32Array(count) };
+  const { finalLength, outcome, steps } = result;
+  for (let t = first; t < first + count; t++) {
+    const pitch = angles[1 + Math.floor(t / m)] * (Math.PI / 180.0), roll = angles[(n - 1) / 2 + (t % m)] * (Math.PI / 180.0);
+    const r = kernel.deploy(lp0, tension, drag, pitch, roll, initialLength, rtol, atol, maxSteps, null, 0);
+    const k = offset + t - first;
+    finalLength[k] = r.finalLength; outcome[k] = r.outcome; steps[k] = r.accepted;
   }
+  return result;
+}
+
+// maps.deployment_map from the tasks' results (`tasks`: {finalLength, outcome, steps} of every task in
+// order): row −90° copies row +90° and column −φ₀ column φ₀.  Rows θ₀, columns φ₀, row-major.
+export function assembleMap(kernel, lp0, tension, stepDeg, tasks) {
+  const angles = attitudeAngles(stepDeg), n = angles.length, m = (n + 1) / 2;
+  const finalLength = new Float64Array(n * n), outcome = new Int8Array(n * n), steps = new Int32Array(n * n);
   for (let i = 0; i < n; i++) {
-    const from = i === 0 ? n - 1 : i;
+    const row = (i === 0 ? n - 2 : i - 1) * m;   // the task row of θ₀ (−90° is +90°'s)
     for (let j = 0; j < n; j++) {
-      const jj = j < (n - 1) / 2 ? n - 1 - j : j;
-      const k = i * n + j, source = from * n + jj;
-      finalLength[k] = finalLength[source]; outcome[k] = outcome[source]; steps[k] = steps[source];
+      const t = row + (j < (n - 1) / 2 ? (n - 1) / 2 - j : j - (n - 1) / 2), k = i * n + j;
+      finalLength[k] = tasks.finalLength[t]; outcome[k] = tasks.outcome[t]; steps[k] = tasks.steps[t];
     }
   }
   let full = 0, failed = 0, worst = -1, best = -1;
@@ -305,10 +383,147 @@ export function deploymentMap(kernel, lp0, tension, stepDeg, settings) {
   }
   const ip = k => (k < 0 ? null : { pitchDeg: angles[Math.floor(k / n)], rollDeg: angles[k % n], finalLength: finalLength[k] });
   return {
-    lp0, tension, stepDeg, n, angles, finalLength, outcome, steps, trajectories,
+    lp0, tension, stepDeg, n, angles, finalLength, outcome, steps, trajectories: taskCount(n),
     ad: failed ? NaN : averageDeployment(finalLength), pfd: failed ? NaN : 100.0 * full / (n * n), failed,
     worst: ip(worst), best: ip(best), extremes: mapExtremes(finalLength, outcome, angles, kernel.FAILED),
   };
+}
+
+// maps.deployment_map in this thread.
+export function deploymentMap(kernel, lp0, tension, stepDeg, settings) {
+  const count = taskCount(attitudeAngles(stepDeg).length);
+  return assembleMap(kernel, lp0, tension, stepDeg, integrateTasks(kernel, lp0, tension, stepDeg, settings, 0, count));
+}
+
+// ---------------------------------------------------------------- the map over Web Workers
+
+// A worker's script: this module's kernel and integrateTasks (their own source text, so it works wherever
+// the module came from: a file of the book, or a blob or data URL in JupyterLab), answering
+// {first, count, lp0, ...} with the tasks' results {first, count, finalLength, outcome, steps}.
+function workerScript() {
+  const main = () => {
+    let kernel = null;
+    self.onmessage = ({ data }) => {
+      if (data.method) { kernel = makeKernel(data.method); return; }
+      const { first, count, lp0, tension, stepDeg, settings } = data;
+      const r = integrateTasks(kernel, lp0, tension, stepDeg, settings, first, count);
+      if (data.warm) return;   // a warm-up: nothing to answer
+      self.postMessage({ first, count, ...r }, [r.finalLength.buffer, r.outcome.buffer, r.steps.buffer]);
+    };
+  };
+  return [`const pyMin = ${pyMin}, pyMax = ${pyMax};`, `${attitudeAngles}`, `${makeKernel}`, `${integrateTasks}`,
+          `(${main})();`].join("\n");
+}
+
+// The largest number of workers a map is split over (more cores than this gain little on one map).
+export const MAX_WORKERS = 8;
+// The IP step of the warm-up map each worker integrates once, after the pool's first map (2628 trajectories).
+export const WARM_UP_STEP = 2.5;
+
+// A pool of `size` workers (default: the cores the browser reports, at most MAX_WORKERS), started once and
+// kept, for maps of the method `method`.  pool.map(lp0, tension, stepDeg, settings) resolves to the map
+// deploymentMap gives, bit for bit: each task is integrated by the same code on its own, and the results
+// are put back in task order.  The tasks go out in chunks, the next to whichever worker is free; maps asked
+// for while one is computed wait their turn.  Where workers cannot be made (no Worker, a page that forbids
+// blob workers) or one fails, maps are computed in this thread (pool.workers then says 0).  Returns null
+// where there is no Worker at all.
+export function makePool(method, size = 0) {
+  if (typeof Worker === "undefined" || typeof Blob === "undefined" || typeof URL === "undefined") return null;
+  const cores = (typeof navigator !== "undefined" && navigator.hardwareConcurrency) || 1;
+  const count = Math.max(1, Math.min(MAX_WORKERS, size || cores));
+  const kernel = makeKernel(method);
+  let workers = [], url = null, current = null;
+  const queue = [];
+  try {
+    url = URL.createObjectURL(new Blob([workerScript()], { type: "text/javascript" }));
+    for (let w = 0; w < count; w++) {
+      const worker = new Worker(url);
+      worker.postMessage({ method });
+      workers.push(worker);
+    }
+  } catch (error) {
+    for (const worker of workers) worker.terminate();
+    workers = [];
+  }
+  const inThread = c => c.resolve(deploymentMap(kernel, c.lp0, c.tension, c.stepDeg, c.settings));
+  function begin() {   // the next map of the queue, if none is in flight
+    if (current || !queue.length) return;
+    current = queue.shift();
+    for (const worker of workers) if (current.next < current.total) send(worker, current);
+  }
+  function send(worker, c) {
+    const first = c.next, chunk = Math.min(c.chunk, c.total - first);
+    c.next += chunk;
+    worker.postMessage({ first, count: chunk, lp0: c.lp0, tension: c.tension, stepDeg: c.stepDeg, settings: c.settings });
+  }
+  // After the first map, while the page is idle: each worker integrates WARM_UP tasks of that map's pair on
+  // its own, answering nothing, so that its JavaScript engine has optimised the kernel before the next map
+  // is asked for (a worker's first thousands of trajectories run several times slower).
+  let warmed = false;
+  function warmUp(c) {
+    warmed = true;
+    if (queue.length) return;   // a map is waiting: no time for it
+    const total = taskCount(attitudeAngles(WARM_UP_STEP).length);
+    for (const worker of workers) {
+      worker.postMessage({ warm: true, first: 0, count: total, lp0: c.lp0, tension: c.tension, stepDeg: WARM_UP_STEP,
+                           settings: c.settings });
+    }
+  }
+  function fallBack() {   // a worker failed: no more workers; the maps in flight and waiting are computed here
+    for (const worker of workers) worker.terminate();
+    workers = [];
+    const left = current ? [current, ...queue] : [...queue];
+    current = null;
+    queue.length = 0;
+    for (const c of left) inThread(c);
+  }
+  for (const worker of workers) {
+    worker.onerror = event => { event.preventDefault(); fallBack(); };
+    worker.onmessageerror = fallBack;
+    worker.onmessage = ({ data }) => {
+      const c = current;
+      if (!c || !workers.length) return;
+      c.tasks.finalLength.set(data.finalLength, data.first);
+      c.tasks.outcome.set(data.outcome, data.first);
+      c.tasks.steps.set(data.steps, data.first);
+      c.done += data.count;
+      if (c.next < c.total) send(worker, c);
+      else if (c.done === c.total) {
+        current = null;
+        c.resolve(assembleMap(kernel, c.lp0, c.tension, c.stepDeg, c.tasks));
+        if (!warmed) warmUp(c);
+        begin();
+      }
+    };
+  }
+  return {
+    get workers() { return workers.length; },
+    map(lp0, tension, stepDeg, settings) {
+      return new Promise(resolve => {
+        const total = taskCount(attitudeAngles(stepDeg).length);
+        const c = { lp0, tension, stepDeg, settings: { ...settings }, total, next: 0, done: 0, resolve };
+        if (!workers.length) { inThread(c); return; }
+        c.tasks = { finalLength: new Float64Array(total), outcome: new Int8Array(total), steps: new Int32Array(total) };
+        // about eight chunks a worker, so that one slowed by other work leaves its share to the others
+        c.chunk = Math.max(1, Math.ceil(total / (8 * workers.length)));
+        queue.push(c);
+        begin();
+      });
+    },
+    terminate() {
+      for (const worker of workers) worker.terminate();
+      workers = [];
+      if (url) URL.revokeObjectURL(url);
+    },
+  };
+}
+
+// One pool per method for every explorer of the page (made at the first map).
+const pools = new Map();
+export function sharedPool(method) {
+  const key = JSON.stringify(method);
+  if (!pools.has(key)) pools.set(key, makePool(method));
+  return pools.get(key);
 }
 
 // NumPy's pairwise summation of float64 values (numpy/_core/src/umath/loops_utils.h.src, `pairwise_sum`,
@@ -868,7 +1083,8 @@ function render({ model, el: host }) {
       ? `computed by the kernel (tetherlib.deployment_map) for (${LP}, ${TT}) = (${show(m.lp0)}, ${show(m.tension)})${options}: ` +
         `${m.n} \u00d7 ${m.n} IPs`
       : `computed in this page for (${LP}, ${TT}) = (${show(m.lp0)}, ${show(m.tension)})${options}: ` +
-        `${m.n} \u00d7 ${m.n} IPs (${m.trajectories} integrated, the rest by symmetry) in ${milliseconds.toFixed(0)} ms`) +
+        `${m.n} \u00d7 ${m.n} IPs (${m.trajectories} integrated, the rest by symmetry) in ${milliseconds.toFixed(0)} ms` +
+        (m.workers ? ` on ${m.workers} worker${m.workers > 1 ? "s" : ""}` : "")) +
       (m.failed ? `; ${m.failed} runs failed` : "");
     drawShownMap(m);
     drawLogMap(logmap, logShades, model.get("log_lp0_count"), model.get("log_tension_count"), range, [m.lp0, m.tension]);
@@ -876,24 +1092,37 @@ function render({ model, el: host }) {
     root.tetherlibLastMap = { lp0: m.lp0, tension: m.tension, stepDeg: m.stepDeg, n: m.n, by: m.by,
                               finalLength: Array.from(m.finalLength), outcome: Array.from(m.outcome),
                               ad: m.ad, pfd: m.pfd, extremes: m.extremes, milliseconds, drag: m.drag,
-                              rtol: m.rtol, atol: m.atol, initialLength: m.initialLength,
+                              rtol: m.rtol, atol: m.atol, initialLength: m.initialLength, workers: m.workers || 0,
                               references: found.map(r => r.label), drawnAt: performance.now() };
     runInfo.textContent = "";
     runFigures.style.display = "none";
     root.dispatchEvent(new CustomEvent("tetherlib-map", { detail: root.tetherlibLastMap }));
   }
 
-  function computeMap() {   // engine "page": integrate here; the kernel (if any) computes its own read-back
+  // engine "page": integrate here (over the page's workers where there are any, else in this thread); the
+  // kernel (if any) computes its own read-back.  One map at a time: what is asked for meanwhile is computed next.
+  let computing = false, again = false;
+  function computeMap() {
     timer = null;
     if (!byPage()) return;
-    const s = settings(), started = performance.now();
-    const m = deploymentMap(kernel, state.lp0, state.tension, state.stepDeg, s);
-    Object.assign(m, { by: "page", drag: s.drag, gravity: "linear", rtol: s.rtol, atol: s.atol, initialLength: s.initialLength });
-    const milliseconds = performance.now() - started;
-    showMap(m, milliseconds);
-    model.set("page_map", { lp0: m.lp0, tension: m.tension, step_deg: m.stepDeg, drag: s.drag, by: "page",
-                            ad: m.failed ? null : m.ad, pfd: m.failed ? null : m.pfd, milliseconds });
-    model.save_changes();   // in the static page there is no kernel: this only updates the local model
+    if (computing) { again = true; return; }
+    const s = settings(), started = performance.now(), pool = sharedPool(model.get("method"));
+    const show = m => {
+      Object.assign(m, { by: "page", drag: s.drag, gravity: "linear", rtol: s.rtol, atol: s.atol,
+                         initialLength: s.initialLength, workers: pool ? pool.workers : 0 });
+      const milliseconds = performance.now() - started;
+      showMap(m, milliseconds);
+      model.set("page_map", { lp0: m.lp0, tension: m.tension, step_deg: m.stepDeg, drag: s.drag, by: "page",
+                              ad: m.failed ? null : m.ad, pfd: m.failed ? null : m.pfd, milliseconds });
+      model.save_changes();   // in the static page there is no kernel: this only updates the local model
+    };
+    if (!pool) { show(deploymentMap(kernel, state.lp0, state.tension, state.stepDeg, s)); return; }
+    computing = true;
+    pool.map(state.lp0, state.tension, state.stepDeg, s).then(m => {
+      computing = false;
+      show(m);
+      if (again) { again = false; if (timer === null) timer = setTimeout(computeMap, 0); }
+    });
   }
 
   function showKernelMap() {   // engine "kernel": Python computed the map in the traits

@@ -50,6 +50,12 @@ def integrate_tasks(lp0, tension, task_parameter, task_pitch_deg, task_roll_deg,
     entry per trajectory.  On an eccentric orbit the kernels integrate in the true anomaly: the release speeds go
     in as dL̃/dν, the times and end states come out in t̃ (:mod:`tetherlib.orbit`).
     """
+    return _integrate(lp0, tension, task_parameter, np.deg2rad(task_pitch_deg), np.deg2rad(task_roll_deg), options,
+                      event_checks)
+
+
+def _integrate(lp0, tension, task_parameter, task_pitch, task_roll, options, event_checks):
+    """:func:`integrate_tasks` with the IPs in radians."""
     count = task_parameter.size
     final_length = np.empty(count)
     outcome = np.empty(count, dtype=np.int8)
@@ -64,7 +70,7 @@ def integrate_tasks(lp0, tension, task_parameter, task_pitch_deg, task_roll_deg,
         speeds = release_speed(speeds, *options.kernel_orbit)
     with kernel_errors(lp0, tension):
         kernel(speeds, tension.astype(float), np.full(lp0.size, options.drag), task_parameter,
-               np.deg2rad(task_pitch_deg), np.deg2rad(task_roll_deg), options.initial_length, options.rtol,
+               task_pitch, task_roll, options.initial_length, options.rtol,
                options.atol, options.max_steps, *options.kernel_model, *options.kernel_orbit, event_checks,
                final_length, outcome, steps, final_time, end_state)
     if options.eccentric:
@@ -80,9 +86,12 @@ def integrate_reduced(lp0, tension, reduced, options, event_checks=0):
     """
     n_sets = lp0.size
     n_tasks = reduced.task_pitch_deg.size
-    run = integrate_tasks(lp0, tension, np.repeat(np.arange(n_sets), n_tasks),
-                          np.tile(reduced.task_pitch_deg, n_sets), np.tile(reduced.task_roll_deg, n_sets),
-                          options, event_checks)
+    task_pitch, task_roll = reduced.task_radians
+    if n_sets == 1:  # a map: the grid's own read-only arrays
+        run = _integrate(lp0, tension, reduced.task_parameter, task_pitch, task_roll, options, event_checks)
+    else:
+        run = _integrate(lp0, tension, np.repeat(np.arange(n_sets), n_tasks), np.tile(task_pitch, n_sets),
+                         np.tile(task_roll, n_sets), options, event_checks)
     shape = (n_sets, n_tasks)
     return Integrated(run.final_length.reshape(shape), run.outcome.reshape(shape), run.steps.reshape(shape),
                       run.final_time.reshape(shape), run.end_state.reshape(shape + (6,)))

@@ -24,7 +24,7 @@ from .core.grid import attitude_angles
 from .core.stepper import FAILED, FULL, STOPPED
 from .end_attitude import grid_end_attitude
 from .integration import integrate_reduced, integrate_tasks
-from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options
+from .options import DEFAULT_ATOL, DEFAULT_MAX_STEPS, DEFAULT_RTOL, Options, cached_options
 
 
 def attitude_grid(step_deg=5.0):
@@ -235,7 +235,7 @@ def deployment_map(lp0, tension, step_deg=5.0, rtol=DEFAULT_RTOL, atol=DEFAULT_A
     -------
     DeploymentMap
     """
-    return compute_map(lp0, tension, Options(
+    return compute_map(lp0, tension, cached_options(
         rtol=rtol, atol=atol, initial_length=initial_length, max_steps=max_steps, formulation=formulation,
         gravity=gravity, length_ratio=length_ratio, mass_fraction=mass_fraction,
         tether_mass_ratio=tether_mass_ratio, drag=drag, step_deg=step_deg, use_symmetry=use_symmetry,
@@ -266,7 +266,7 @@ def compute_map(lp0, tension, options):
         duration=run.final_time[0][source], gravity=options.gravity, length_ratio=options.length_ratio,
         mass_fraction=options.mass_fraction, tether_mass_ratio=options.tether_mass_ratio,
         eccentricity=options.eccentricity, true_anomaly_deg=options.true_anomaly_deg, _end_states=(run.end_state[0], reduced, reduced.pitch_deg))  # read-only axes, not the map's own
-    if result.failed_count:
+    if FAILED in run.outcome[0] and result.failed_count:  # (the trajectories first: fewer than the IPs)
         warnings.warn(f"{result.failed_count} of {result.count} trajectories failed at "
                       f"lp0={lp0:g}, tension={tension:g}; AD and PFD are NaN", RuntimeWarning, stacklevel=3)
     return result

@@ -28,7 +28,7 @@ from ._validation import (
 )
 from .core.constants import INITIAL_LENGTH
 from .core.equations import ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL
-from .core.grid import attitude_angles, reduce_grid
+from .core.grid import reduced_square_grid
 from .orbit import check_orbit, check_release_range
 
 DEFAULT_RTOL = 1e-8
@@ -172,9 +172,8 @@ class Options:
 
     def reduced_grid(self):
         """The distinct trajectories of the IP grid (:func:`tetherlib.core.grid.reduce_grid`) under the
-        symmetries that these options keep."""
-        angles = attitude_angles(self.step_deg)
-        return reduce_grid(angles, angles, use_symmetry=self.use_symmetry, fold=self.fold)
+        symmetries that these options keep (memoised per step: :func:`~tetherlib.core.grid.reduced_square_grid`)."""
+        return reduced_square_grid(self.step_deg, self.use_symmetry, self.fold)
 
     def check_kernel_range(self, lp0, tension, names=None):
         """Raise a one-line ``ValueError`` unless the pairs (L̃′₀, T̃₀), with :attr:`drag`, lie in the range the
@@ -205,6 +204,44 @@ class Options:
         if self.eccentric:
             settings.update(eccentricity=self.eccentricity, true_anomaly_deg=self.true_anomaly_deg)
         return settings
+
+
+_PLAIN = frozenset((float, int, str, bool, type(None)))
+"""The types of settings that :func:`cached_options` memoises on (immutable, compared by value)."""
+_CACHED_OPTIONS_MAX = 64
+_cached_options = {}
+
+
+def cached_options(**settings):
+    """``Options(**settings)``, the same (immutable) value again for settings given before.
+
+    A map's validation (:meth:`Options.__post_init__`, some 20 µs) is a noticeable part of a 1 ms map, and a caller
+    that makes maps in a loop gives the same settings each time.  Only settings of plain Python types are memoised,
+    by name, type and value (1, 1.0 and True are three keys; -0.0 is not memoised, since it equals 0.0), and only
+    settings that were valid; what depends on the environment (:func:`~tetherlib._environment.check_environment`,
+    the memory budget) is checked at every call, and a ``"cuda"`` engine is always checked anew.  Errors are
+    exactly those of :class:`Options`.
+    """
+    key = []
+    for name, value in settings.items():
+        kind = type(value)
+        if kind not in _PLAIN or (kind is float and value == 0.0 and math.copysign(1.0, value) < 0.0):
+            return Options(**settings)
+        key.append((name, kind, value))
+    key = tuple(key)
+    options = _cached_options.get(key)
+    if options is None:
+        options = Options(**settings)
+        if options.engine != "cpu":
+            return options
+        if len(_cached_options) >= _CACHED_OPTIONS_MAX:
+            _cached_options.clear()
+        _cached_options[key] = options
+        return options
+    check_environment()
+    if options.step_deg is not None:
+        check_map_memory(options.step_deg)
+    return options
 
 
 def fold_holds(length_ratio=None, mass_fraction=None):

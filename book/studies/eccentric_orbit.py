@@ -40,6 +40,20 @@ REBOUND_ANOMALIES_DEG = (0.0, 90.0, 180.0)
 """The release anomalies of the REBOUND check: perigee, a quarter orbit later, apogee."""
 THRESHOLD_ANOMALIES_DEG = (0.0, 90.0, 180.0, 270.0)
 """The release anomalies at which the chapter's thresholds in e are sought."""
+THRESHOLD_LOW = 1e-4
+"""The least e of the threshold scans (:func:`eccentricity_thresholds`)."""
+AD_THRESHOLD_PP = 0.1
+"""The change of AD, percentage points, that counts as the chart moving (:func:`eccentricity_thresholds`)."""
+SCAN_ECCENTRICITIES = (0.03, 0.1)
+"""The eccentricities of the chapter's scans over the release's true anomaly (:func:`anomaly_scan`)."""
+RULE_TENSIONS = (0.5, 2.0)
+"""The tensions T̃₀ at which the chapter measures the full-deployment speed on the ellipse (:func:`rule_study`)."""
+RULE_ECCENTRICITIES = (0.01, 0.03, 0.1)
+"""The eccentricities of that measurement."""
+LIBRATION_ECCENTRICITY = 0.1
+"""The orbit of the chapter's libration check (:func:`libration`)."""
+LIBRATION_TURNS = 3
+"""The orbits it spans."""
 
 
 def _orbit(eccentricity, anomaly_deg):
@@ -106,9 +120,9 @@ def _change(mission, e, nu, step_deg, circle):
     return result.average_deployment - circle.average_deployment, int(np.count_nonzero(result.outcome != circle.outcome))
 
 
-def eccentricity_thresholds(step_deg, anomalies_deg=THRESHOLD_ANOMALIES_DEG, refinements=6, low=1e-4, high=None,
-                            scan=13):
-    """Per mission and ν₀, the smallest e at which one IP changes outcome and at which AD moves by 0.1 pp.
+def eccentricity_thresholds(step_deg, anomalies_deg=THRESHOLD_ANOMALIES_DEG, refinements=6, low=THRESHOLD_LOW,
+                            high=None, scan=13, ad_pp=AD_THRESHOLD_PP):
+    """Per mission and ν₀, the smallest e at which one IP changes outcome and at which AD moves by ``ad_pp``.
 
     ``scan`` log-spaced e in [``low``, ``high``] (default: up to :func:`eccentricity_limit`, the perigee at
     100 km), then ``refinements`` bisections in log e.  NaN where the change does not happen below ``high``.
@@ -131,7 +145,7 @@ def eccentricity_thresholds(step_deg, anomalies_deg=THRESHOLD_ANOMALIES_DEG, ref
                 return _change(mission, e, nu, step_deg, circle)
 
             pfd_e[i, k] = scan_threshold(grid, changes, lambda c: c[1] >= 1, change, refinements)
-            ad_e[i, k] = scan_threshold(grid, changes, lambda c: abs(c[0]) > 0.1, change, refinements)
+            ad_e[i, k] = scan_threshold(grid, changes, lambda c: abs(c[0]) > ad_pp, change, refinements)
     return dict(pfd_e=pfd_e, ad_e=ad_e, labels=[m["label"] for m in missions()],
                 anomalies_deg=np.array(anomalies_deg), high=high)
 

@@ -600,6 +600,27 @@ def mission_thresholds(step_deg=5.0, altitude_m=PAPER_ALTITUDE_M, lengths_m=None
             for k, (label, figure, placement, fraction) in enumerate(labels)]
 
 
+def terminal_events():
+    """The two terminal events of a deployment in Cartesian state ``(x, y, z, x′, y′, z′, …)`` as ``solve_ivp``
+    events: (stop, where r·r′ falls through 0; full, where |r| rises through 1)."""
+    def stop(_, y):
+        return y[0] * y[3] + y[1] * y[4] + y[2] * y[5]
+
+    def full(_, y):
+        return math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2) - 1.0
+
+    stop.terminal, stop.direction = True, -1
+    full.terminal, full.direction = True, 1
+    return stop, full
+
+
+def released_state(lp0, pitch_deg, roll_deg, initial_length=INITIAL_LENGTH):
+    """The Cartesian state at release: length ``initial_length`` and speed ``lp0`` along the attitude (θ₀, φ₀)."""
+    pitch, roll = math.radians(pitch_deg), math.radians(roll_deg)
+    e = np.array([math.cos(pitch) * math.cos(roll), math.sin(pitch) * math.cos(roll), math.sin(roll)])
+    return np.concatenate([initial_length * e, lp0 * e])
+
+
 def _first_order_run(lp0, tension, pitch_deg, roll_deg, coefficient, initial_length, rtol, atol):
     """Final length of the linear model plus ``coefficient`` × the P₂ term, by scipy's ``solve_ivp``."""
     from scipy.integrate import solve_ivp
@@ -613,18 +634,8 @@ def _first_order_run(lp0, tension, pitch_deg, roll_deg, coefficient, initial_len
         return (derivative[0], derivative[1], derivative[2], derivative[3] + extra[0], derivative[4] + extra[1],
                 derivative[5] + extra[2])
 
-    def stop(_, y):
-        return y[0] * y[3] + y[1] * y[4] + y[2] * y[5]
-
-    def full(_, y):
-        return math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2) - 1.0
-
-    stop.terminal, stop.direction = True, -1
-    full.terminal, full.direction = True, 1
-    pitch, roll = math.radians(pitch_deg), math.radians(roll_deg)
-    e = np.array([math.cos(pitch) * math.cos(roll), math.sin(pitch) * math.cos(roll), math.sin(roll)])
-    run = solve_ivp(rhs, (0.0, 200.0), np.concatenate([initial_length * e, lp0 * e]), method="DOP853",
-                    rtol=rtol, atol=atol, events=(stop, full), max_step=0.05)
+    run = solve_ivp(rhs, (0.0, 200.0), released_state(lp0, pitch_deg, roll_deg, initial_length), method="DOP853",
+                    rtol=rtol, atol=atol, events=terminal_events(), max_step=0.05)
     if run.t_events[1].size:
         return 1.0
     return float(np.linalg.norm(run.y_events[0][0][:3]))

@@ -18,17 +18,19 @@ the CUDA engine rebuilds.
 import math
 import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import config, njit
 from numba.extending import is_jitted
 from numba.types import Array, float64, int8, int64, none
 
-from . import stepper
+from . import _numba, stepper
 from .equations import ECCENTRIC, ECCENTRIC_EXACT, EXACT, LINEAR, MASSIVE, SPHERICAL
 from .kernel import (FLOATS, STATES, cached_njit, first_call, is_kernel, kernel, make_kernel, python_function,
                      uncompiled)
+from .lanes import INPUT as _IN
+from .lanes import INPUT_INDEX as _IN_INDEX
+from .lanes import INLINED_RIGHT_HAND_SIDES, VECTORISED, deploy_lanes, scratch
 from .rebuild import global_names, rebuild
 from .stepper import deploy
 
@@ -41,7 +43,6 @@ TRAJECTORIES_PER_SLICE = 1024
 """... of at least this many trajectories each (a map, 684 trajectories, is one slice per thread)."""
 
 
-_IN, _IN_INDEX = Array(float64, 1, "C", readonly=True), Array(int64, 1, "C", readonly=True)  # writable ones convert
 
 
 @kernel(none(int64, _IN, _IN, _IN, _IN_INDEX, _IN, _IN, float64, float64, float64, int64, int64, float64, float64,
@@ -63,19 +64,15 @@ def deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, ini
         end_state[k, i] = result[5][i]
 
 
-@njit(nogil=True)  # not cached: maps run its copies of deploy_range_for
-def deploy_range(first, stride, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
-                 rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly,
-                 event_checks, no_times, no_states, final_length, outcome, steps, final_time, end_state):
-    """Trajectories ``first, first + stride, …`` of :func:`deploy_many` (same arguments), without the GIL.
+deploy_range = deploy_lanes
+"""The kernel of :func:`deploy_many`: trajectories ``first, first + stride, …``, :data:`~tetherlib.core.lanes.LANES`
+at a time in SIMD lanes, without the GIL (:func:`tetherlib.core.lanes.deploy_lanes`; the same bits as
+:func:`deploy_one` for each).
 
-    ``no_times``, ``no_states``: empty arrays, shapes (0,) and (0, 6), for :func:`~tetherlib.core.stepper.deploy`'s
-    record of the steps (none); made in Python, which spares the first run compiling ``np.empty``.
-    """
-    for k in range(first, task_parameter.shape[0], stride):
-        deploy_one(k, lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length, rtol, atol,
-                   max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks,
-                   no_times, no_states, final_length, outcome, steps, final_time, end_state)
+Its arguments: ``first, stride``, the scratch ``lanes, counters`` of one call
+(:func:`~tetherlib.core.lanes.scratch`), then :func:`deploy_many`'s with ``no_times``, ``no_states`` (empty arrays,
+shapes (0,) and (0, 6), made in Python, which spares the first run compiling ``np.empty``) after ``event_checks``.
+"""
 
 
 MODEL_NAMES = {SPHERICAL: "spherical", LINEAR: "linear", EXACT: "exact", MASSIVE: "massive", ECCENTRIC: "eccentric",
@@ -115,24 +112,114 @@ def _rebuild_for(python, replacements, model):
     return python
 
 
+def _inlined(function, model, deep=False):
+    """An ``njit(inline="always")`` copy of the kernel ``function``: numba inlines it into its caller's code (the lane
+    kernel's vectorised step attempt, :data:`~tetherlib.core.lanes.VECTORISED`).  The kernels it calls stay kernels,
+    compiled with the caller's error model (:func:`~tetherlib.core._numba.compile_into`), which LLVM inlines where
+    they are small; for a model of :data:`~tetherlib.core.lanes.INLINED_RIGHT_HAND_SIDES` its right-hand side ``_f``
+    and, with ``deep``, every kernel are inlined too."""
+    python = python_function(function)
+    inline_rhs = model in INLINED_RIGHT_HAND_SIDES
+    replacements = {name: _inlined(callee, model, True) for name in global_names(python.__code__)
+                    if is_kernel(callee := python.__globals__.get(name)) and (deep or (inline_rhs and name == "_f"))}
+    return njit(inline="always")(rebuild(python, replacements))
+
+
 def deploy_range_for(model):
     """:func:`deploy_range` compiled for one model code: same arguments, same bits, built on first use.
 
     Its :func:`~tetherlib.core.stepper.deploy` and ``initial_step`` call the model's right-hand side
     (:data:`~tetherlib.core.stepper.RHS_OF_MODEL`) in place of ``_f``, which picks one by ``model`` at every
-    stage (:func:`_for_model`).
+    stage (:func:`_for_model`).  It is compiled with the kernels' pipeline
+    (:data:`~tetherlib.core._numba.KERNEL_COMPILER`: none of numba's passes for features it does not use).
     """
     if not is_jitted(deploy_range):  # NUMBA_DISABLE_JIT=1: plain Python, nothing to specialise
         return deploy_range
     with _by_model_lock:
         if model not in _by_model:
-            python = _rebuild_for(deploy_range.py_func, {"deploy_one": _for_model(deploy_one, model, {})}, model)
-            _by_model[model] = cached_njit(python, nogil=True, no_cfunc_wrapper=True)
+            python, built = deploy_range.py_func, {}
+            replacements = {name: _for_model(callee, model, built) for name in global_names(python.__code__)
+                            if is_kernel(callee := python.__globals__.get(name))}
+            for name in VECTORISED:
+                replacements[name] = _inlined(replacements[name], model)
+            python = _rebuild_for(python, replacements, model)
+            pipeline = {} if _numba.KERNEL_COMPILER is None else {"pipeline_class": _numba.KERNEL_COMPILER}
+            _by_model[model] = cached_njit(python, nogil=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False,
+                                           **pipeline)
         return _by_model[model]
 
 
+class _Helper:
+    """One persistent helper thread of :func:`deploy_many`, woken for each job by a lock of its own.
+
+    A bare lock (a futex) hands a job over and back in about half the time of a
+    :class:`~concurrent.futures.ThreadPoolExecutor`'s queue, condition and future, and the thread sleeps in
+    between (no spinning).  :meth:`start` a job, then :meth:`join` it (which returns what the job raised).
+    """
+
+    def __init__(self, name):
+        self._wake = threading.Lock()
+        self._wake.acquire()
+        self._done = threading.Lock()
+        self._done.acquire()
+        self._job = None
+        self._error = None
+        self.broken = False
+        """Whether a :meth:`join` was interrupted (the job may still be running: the helper is not reused)."""
+        threading.Thread(target=self._serve, name=name, daemon=True).start()
+
+    def _serve(self):
+        while True:
+            self._wake.acquire()
+            job, self._job = self._job, None
+            if job is None:  # stop()
+                return
+            try:
+                job()
+            except BaseException as error:  # noqa: B036 (re-raised on the caller's thread by join)
+                self._error = error
+            self._done.release()
+
+    def start(self, job):
+        self._job = job
+        self._wake.release()
+
+    def join(self):
+        """Wait for the job; what it raised, or None."""
+        try:
+            self._done.acquire()
+        except BaseException:  # a KeyboardInterrupt while the job runs
+            self.broken = True
+            raise
+        error, self._error = self._error, None
+        return error
+
+    def stop(self):
+        """End the thread (it is waiting for a job)."""
+        self._wake.release()
+
+
+class _Helpers:
+    """The helper threads of :func:`deploy_many` (:class:`_Helper`), and the lock that gives them to one batch at a
+    time (batches from several Python threads take turns, each on every core)."""
+
+    def __init__(self, workers):
+        self.helpers = [_Helper(f"tetherlib_{i}") for i in range(workers)]
+        self.lock = threading.Lock()
+
+    @property
+    def broken(self):
+        return any(helper.broken for helper in self.helpers)
+
+    def stop(self):
+        for helper in self.helpers:
+            if not helper.broken:
+                helper.stop()
+
+
 _pool = (None, None, 0)
-"""(process id, thread pool, its number of threads): started on first use, again in a forked child or for more threads."""
+"""(process id, :class:`_Helpers`, their number of threads): started on first use, again in a forked child, for more
+threads, or after an interrupted batch."""
 _pool_lock = threading.Lock()
 
 
@@ -140,8 +227,11 @@ def _thread_pool(workers):
     global _pool
     with _pool_lock:
         pid, pool, size = _pool
-        if pool is None or pid != os.getpid() or size < workers:
-            pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="tetherlib")
+        if pool is None or pid != os.getpid() or size < workers or pool.broken:
+            if pool is not None and pid == os.getpid():
+                with pool.lock:  # not while a batch uses them
+                    pool.stop()
+            pool = _Helpers(workers)
             _pool = (os.getpid(), pool, workers)
         return pool
 
@@ -175,7 +265,7 @@ def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initi
         # Compiled (or loaded from numba's cache) here, by a call that integrates nothing, before any helper
         # starts: else whichever thread calls first compiles, and a compilation on a helper thread takes
         # markedly more page faults, hence system time.
-        first_call(deploy_range, count, 1, *arguments)
+        first_call(deploy_range, count, 1, *(part[0] for part in scratch(1)), *arguments)
     _run(deploy_range, arguments, count)
 
 
@@ -183,13 +273,14 @@ def _run(deploy_range, arguments, count):
     """:func:`deploy_many`'s trajectories, on as many threads as are worth it."""
     threads = min(thread_count(), count // TRAJECTORIES_PER_THREAD)
     if threads <= 1:
-        deploy_range(0, 1, *arguments)
+        deploy_range(0, 1, *(part[0] for part in scratch(1)), *arguments)
         return
     # Interleaved slices (neighbouring IPs cost alike, so every slice gets a fair share); a map has
     # one slice per thread, a large batch more, taken by whichever thread is free.
     slices = max(threads, min(threads * SLICES_PER_THREAD, count // TRAJECTORIES_PER_SLICE))
     handed_out = iter(range(slices))
     lock = threading.Lock()
+    lanes, counters = scratch(slices)
 
     def work():
         while True:
@@ -197,9 +288,16 @@ def _run(deploy_range, arguments, count):
                 first = next(handed_out, None)
             if first is None:
                 return
-            deploy_range(first, slices, *arguments)
+            deploy_range(first, slices, lanes[first], counters[first], *arguments)
 
-    helpers = [_thread_pool(threads - 1).submit(work) for _ in range(threads - 1)]
-    work()
-    for helper in helpers:
-        helper.result()
+    pool = _thread_pool(threads - 1)
+    with pool.lock:
+        helpers = pool.helpers[:threads - 1]
+        for helper in helpers:
+            helper.start(work)
+        try:
+            work()
+        finally:
+            errors = [error for helper in helpers if (error := helper.join()) is not None]
+        if errors:
+            raise errors[0]

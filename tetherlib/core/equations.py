@@ -127,12 +127,18 @@ def rhs_cartesian(state, tension, drag):
     return (vx, vy, vz, 2.0 * vy + 3.0 * x - pull * x, -2.0 * vx - pull * y, -z - pull * z)
 
 
-@kernel(float64(float64, float64, float64))
-def _inverse_cube_excess(ux, uy, uz):
-    """|x̂ + u|⁻³ − 1 without cancellation for small u: −q (1 + w + w²) / ((1 + w) w³), w = √(1 + q)."""
-    q = ux * (2.0 + ux) + uy * uy + uz * uz
+@kernel(float64(float64))
+def _cube_excess_of_square(q):
+    """(1 + q)^(−3/2) − 1 without cancellation for small q (q = |x̂ + u|² − 1): −q (1 + w + w²) / ((1 + w) w³),
+    w = √(1 + q)."""
     w = math.sqrt(1.0 + q)
     return -q * (1.0 + w + w * w) / ((1.0 + w) * w * w * w)
+
+
+@kernel(float64(float64, float64, float64))
+def _inverse_cube_excess(ux, uy, uz):
+    """|x̂ + u|⁻³ − 1 without cancellation for small u: :func:`_cube_excess_of_square` of q = u_x (2 + u_x) + u_y² + u_z²."""
+    return _cube_excess_of_square(ux * (2.0 + ux) + uy * uy + uz * uz)
 
 
 @kernel(STATE(STATE, float64, float64, float64, float64))
@@ -325,15 +331,79 @@ def massive_energy(state, tension, tether_mass, mass_fraction):
     return kinetic - 0.5 * inertia * (3.0 * x * x - z * z) + tension * length
 
 
+# sin and cos as straight-line arithmetic (fdlibm's, Sun Microsystems 1993, as FreeBSD's msun has it), so that the
+# loop of the lane kernel's step attempt (tetherlib/core/lanes.py) vectorises for the eccentric models too: a call
+# to libm's cos and sin would stay a scalar call per lane.  Argument reduction by π/2 (Cody & Waite), the
+# three-part constant of fdlibm's e_rem_pio2.c (π/2 = PIO2_1 + PIO2_2 + PIO2_2T to about 118 bits; PIO2_1 and
+# PIO2_2 have 33 significant bits, so n·PIO2_1 and n·PIO2_2 are exact for |n| < 2²⁰), then the minimax polynomials
+# of k_sin.c and k_cos.c on [−π/4, π/4], the quadrant chosen by selects.  No fast math and no FMA (numba asks
+# LLVM for neither), so the bits are those of the operations written here, the same in a lane and in the scalar
+# stepper.
+INVERSE_PIO2 = float.fromhex("0x1.45f306dc9c883p-1")   # 2/π, 6.36619772367581382433e-01
+PIO2_1 = float.fromhex("0x1.921fb544p+0")             # the first 33 bits of π/2, 1.57079632673412561417e+00
+PIO2_2 = float.fromhex("0x1.0b4611a6p-34")             # the next 33 bits, 6.07710050630396597660e-11
+PIO2_2T = float.fromhex("0x1.3198a2e037073p-69")       # π/2 − PIO2_1 − PIO2_2, 2.02226624879595063154e-21
+ROUNDING = float.fromhex("0x1.8p52")                   # (x + 1.5·2⁵²) − 1.5·2⁵²: x rounded to an integer, |x| < 2⁵¹
+ORBIT_PHASE_RANGE = float.fromhex("0x1p12") * PIO2_1   # |ν| below this (about 6.4e3 rad): |n| < 2¹²
+"""|ν| where :func:`orbit_phase` is within 1 ulp (tested): the reduction's n·PIO2_1 and n·PIO2_2 are exact for
+|n| < 2²⁰, and its tail (|n|·2⁻⁶⁹ at most), which the polynomials take to first order, is small enough for
+|n| < 2¹²; beyond, the error grows slowly (1.4 ulp at 8e5 rad).  A deployment's ν₀ + (ν − ν₀) stays within tens of
+radians (``true_anomaly_deg`` in [−360, 360], a deployment a few orbits long)."""
+SIN_COEFFICIENTS = (float.fromhex("-0x1.5555555555549p-3"),  # S1 … S6 of k_sin.c: sin r = r + r³ (S1 + r² (…))
+                    float.fromhex("0x1.111111110f8a6p-7"),
+                    float.fromhex("-0x1.a01a019c161d5p-13"),
+                    float.fromhex("0x1.71de357b1fe7dp-19"),
+                    float.fromhex("-0x1.ae5e68a2b9cebp-26"),
+                    float.fromhex("0x1.5d93a5acfd57cp-33"))
+COS_COEFFICIENTS = (float.fromhex("0x1.555555555554cp-5"),   # C1 … C6 of k_cos.c: cos r = 1 − r²/2 + r⁴ (C1 + …)
+                    float.fromhex("-0x1.6c16c16c15177p-10"),
+                    float.fromhex("0x1.a01a019cb159p-16"),
+                    float.fromhex("-0x1.27e4f809c52adp-22"),
+                    float.fromhex("0x1.1ee9ebdb4b1c4p-29"),
+                    float.fromhex("-0x1.8fae9be8838d4p-37"))
+S1, S2, S3, S4, S5, S6 = SIN_COEFFICIENTS
+C1, C2, C3, C4, C5, C6 = COS_COEFFICIENTS
+
+
 @kernel(UniTuple(float64, 2)(float64))
 def orbit_phase(anomaly):
-    """(cos ν, sin ν) of the true anomaly ν, side by side, so that the compiler makes them one ``sincos`` call.
+    """(cos ν, sin ν) of the true anomaly ν, as straight-line float arithmetic that LLVM vectorises.
 
-    The eccentric right-hand sides take the two values rather than ν: the exact-gravity one is large enough to be
-    compiled as a function of its own, and a call to libm inside it would make it save and restore every
-    floating-point register it holds (they are caller-saved).
+    fdlibm's algorithm: ν = n π/2 + r + r_tail with n the integer nearest 2ν/π and |r| ≲ π/4 (its reduction of
+    medium arguments, the second iteration always done: r + r_tail to about 2⁻¹¹⁸ n absolutely), the minimax
+    polynomials of ``__kernel_sin(r, r_tail, 1)`` and ``__kernel_cos(r, r_tail)`` (FreeBSD's forms) on
+    [−π/4, π/4], and the quadrant n mod 4 (the swap of the two, their signs) by selects.  Unlike fdlibm it does not
+    round r + r_tail to a double first: the polynomials start from r, an addition and three operations of the tail
+    earlier (the lane kernel's step attempt waits on this chain at every stage), and take r_tail to first order.
+
+    Within 1 ulp of the exact values for |ν| < :data:`ORBIT_PHASE_RANGE`, equal to libm's ``cos`` and ``sin`` for
+    most arguments and one ulp off for the others (``tests/test_orbit_phase.py``); exactly (1, 0) at ν = 0 (and at
+    ν = −0: libm gives sin(−0) = −0).  The lane kernel's step attempt computes it in every lane at once
+    (``docs/lanes.md``), where libm's would be a scalar call per lane.  The eccentric right-hand sides take the
+    two values rather than ν.
     """
-    return math.cos(anomaly), math.sin(anomaly)
+    turns = (anomaly * INVERSE_PIO2 + ROUNDING) - ROUNDING  # rounded half to even (np.rint, which CUDA lacks)
+    head = anomaly - turns * PIO2_1  # exact: turns·PIO2_1 is, and lies within a factor 2 of ν (or ν is small)
+    product = turns * PIO2_2         # exact
+    r = head - product
+    r_tail = ((head - r) - product) - turns * PIO2_2T  # the rounding error of head − product, less the last part
+    quarter = turns - 4.0 * ((0.25 * turns + ROUNDING) - ROUNDING)  # n mod 4 in {−2, −1, 0, 1, 2}
+    z = r * r
+    w = z * z
+    poly = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6)
+    v = z * r
+    sine = r - ((z * (0.5 * r_tail - v * poly) - r_tail) - v * S1)
+    poly = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6))
+    half = 0.5 * z
+    w = 1.0 - half
+    cosine = w + (((1.0 - w) - half) + (z * poly - r * r_tail))
+    odd = abs(quarter) == 1.0         # ν ≈ ±π/2 + r: the two swap
+    half_turn = abs(quarter) == 2.0   # ν ≈ π + r: both change sign
+    cos_value = sine if odd else cosine
+    sin_value = cosine if odd else sine
+    cos_value = -cos_value if (quarter == 1.0) | half_turn else cos_value
+    sin_value = -sin_value if (quarter == -1.0) | half_turn else sin_value
+    return cos_value, sin_value
 
 
 @kernel(STATE(STATE, float64, float64, float64, float64, float64))
@@ -391,25 +461,34 @@ def rhs_eccentric_exact(state, cos_anomaly, sin_anomaly, tension, drag, eccentri
     :func:`rhs_exact`.
     """
     x, y, z, vx, vy, vz = state
-    inverse_length = 1.0 / math.sqrt(x * x + y * y + z * z)
+    length_sq = x * x + y * y + z * z
+    inverse_length = 1.0 / math.sqrt(length_sq)
     length_rate = (x * vx + y * vy + z * vz) * inverse_length
     k = 1.0 + eccentricity * cos_anomaly
     latus = (1.0 - eccentricity) * (1.0 + eccentricity)
-    # 1/R = k ε/(1 − e²) and R = (1 − e²)/ε · 1/k: the ratios of the constants are computed once per run by the
-    # compiler (they do not change from one call to the next), and the gravity terms wait for no division.
-    scale = (length_ratio / latus) * k
-    inverse_k = 1.0 / k
-    radius = (latus / length_ratio) * inverse_k
+    # 1/R = k ε/(1 − e²) = scale, R = 1/scale and 1/k = R ε/(1 − e²): two divisions, the first of constants (this
+    # function is called, not inlined, so nothing is computed once per run)
+    ratio = length_ratio / latus
+    scale = ratio * k
+    radius = 1.0 / scale
+    inverse_k = ratio * radius
     turn = 2.0 * eccentricity * sin_anomaly * inverse_k
-    rate_sq = latus * latus * latus * (inverse_k * inverse_k) * (inverse_k * inverse_k)
+    inverse_k_sq = inverse_k * inverse_k
+    rate_sq = latus * latus * latus * (inverse_k_sq * inverse_k_sq)
     pull = (tension * rate_sq + drag * length_rate * length_rate) * inverse_length
-    a_share = (1.0 - mass_fraction) * scale  # ρ_A/R = (1 − f) r/R
-    b_share = -mass_fraction * scale         # ρ_B/R = −f r/R
-    d_a = _inverse_cube_excess(a_share * x, a_share * y, a_share * z)
-    d_b = _inverse_cube_excess(b_share * x, b_share * y, b_share * z)
-    radial = (d_a - d_b) * radius
-    spread = ((1.0 - mass_fraction) * d_a + mass_fraction * d_b) * inverse_k
+    # ρ_A/R = a r and ρ_B/R = −b r with a = (1 − f)/R, b = f/R, each affine in cos ν; |x̂ + a r|² − 1 = a (2x + a L²),
+    # |x̂ − b r|² − 1 = −b (2x − b L²): the anomaly enters the two square roots three operations before them (the
+    # lane kernel's step attempt waits on cos ν at every stage)
+    a_base = (1.0 - mass_fraction) * ratio
+    b_base = mass_fraction * ratio
+    a_share = a_base + a_base * eccentricity * cos_anomaly
+    b_share = b_base + b_base * eccentricity * cos_anomaly
+    d_a = _cube_excess_of_square(a_share * (2.0 * x + a_share * length_sq))
+    d_b = _cube_excess_of_square(-b_share * (2.0 * x - b_share * length_sq))
+    # −(r + R x̂ (d_A − d_B) + (ρ_A d_A − ρ_B d_B))/k − P r = −(R/k)(d_A − d_B) x̂ − [(1 + (1 − f) d_A + f d_B)/k + P] r
+    radial = (d_a - d_b) * (radius * inverse_k)
+    inward = (1.0 + (1.0 - mass_fraction) * d_a + mass_fraction * d_b) * inverse_k + pull
     return (vx, vy, vz,
-            turn * (vx - y) + 2.0 * vy + x - (x + radial) * inverse_k - spread * x - pull * x,
-            turn * (vy + x) - 2.0 * vx + y - y * inverse_k - spread * y - pull * y,
-            turn * vz - z * inverse_k - spread * z - pull * z)
+            turn * (vx - y) + 2.0 * vy + x - radial - inward * x,
+            turn * (vy + x) - 2.0 * vx + y - inward * y,
+            turn * vz - inward * z)

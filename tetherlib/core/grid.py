@@ -16,7 +16,7 @@ more (θ → θ + π is r → −r, which swaps the bodies, then z → −z), on
 """
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -49,6 +49,30 @@ class ReducedGrid:
     task_roll_deg: np.ndarray
     source: np.ndarray
     weight: np.ndarray
+
+    @cached_property
+    def task_radians(self):
+        """``(task_pitch, task_roll)``: :attr:`task_pitch_deg` and :attr:`task_roll_deg` in radians
+        (``np.deg2rad``), worked out on first use and read-only, as the kernels take them."""
+        radians = np.deg2rad(self.task_pitch_deg), np.deg2rad(self.task_roll_deg)
+        for array in radians:
+            array.setflags(write=False)
+        return radians
+
+    @cached_property
+    def task_parameter(self):
+        """The parameter set of every trajectory of a grid of one pair: zeros (int64), read-only."""
+        zeros = np.zeros(self.task_pitch_deg.size, dtype=np.int64)
+        zeros.setflags(write=False)
+        return zeros
+
+
+@lru_cache(maxsize=32)
+def reduced_square_grid(step_deg, use_symmetry=True, fold=True):
+    """:func:`reduce_grid` of the square grid ``attitude_angles(step_deg)`` × itself (unchecked ``step_deg``), memoised
+    on the step: what every map of a given step integrates, read-only."""
+    angles = attitude_angles(step_deg)
+    return reduce_grid(angles, angles, use_symmetry=use_symmetry, fold=fold)
 
 
 def reduce_grid(pitch_deg, roll_deg, use_symmetry=True, fold=True):

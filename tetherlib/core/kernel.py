@@ -112,6 +112,8 @@ def first_call(dispatcher, *args):
     numba adds the compiled code to the dispatcher before it writes the cache file, so the call is then simply
     made again, with the code in memory.
     """
+    if is_jitted(dispatcher):
+        _numba.registries_loaded()
     with collector_paused():
         try:
             return dispatcher(*args)
@@ -127,8 +129,9 @@ def first_call(dispatcher, *args):
 
 def uncompiled(dispatcher):
     """Whether the numba ``dispatcher`` has yet to compile (or load from numba's cache) anything; False for a plain
-    function (``NUMBA_DISABLE_JIT=1``)."""
-    return is_jitted(dispatcher) and not dispatcher.signatures
+    function (``NUMBA_DISABLE_JIT=1``).  (Its ``overloads``, not its ``signatures``, which hash every argument type
+    of every signature: 24 µs a map.)"""
+    return is_jitted(dispatcher) and not dispatcher.overloads
 
 
 SOURCES = Path(__file__).resolve().parent
@@ -154,21 +157,64 @@ def cached_njit(py_func, signature=None, **options):
 
     numba's cache checks only the source file of the function it compiles, but the kernels it calls are compiled
     into it from other files.  So the cache files are named after the function's qualified name with
-    :func:`source_hash` appended: an edit to any kernel source is a new name, hence a compilation, never the
-    machine code of the old sources.  (The files of older sources stay until ``make clean-numba-cache``.)
+    :func:`source_hash` and :func:`compile_mode` appended: an edit to any kernel source is a new name, hence a
+    compilation, never the machine code of the old sources; nor is the machine code of kernels compiled as plain
+    ``@njit`` functions (numba's default error model, no vector lanes) ever loaded where they are compiled in
+    place.  (The files of older sources stay until ``make clean-numba-cache``.)  The cache is
+    :func:`~tetherlib.core._numba.kernel_cache`: under ``NUMBA_CACHE_DIR``, one folder for every copy of the
+    package, its stamp :func:`cache_stamp`, so a fresh clone loads what another copy of the same sources compiled
+    on this CPU.
     """
     named = rebuild(py_func, {}, share_globals=True)
-    named.__qualname__ = f"{py_func.__qualname__}_{source_hash()[:16]}"
+    named.__qualname__ = f"{py_func.__qualname__}_{source_hash()[:16]}_{compile_mode()}"
     try:
-        if signature is None:
-            return njit(cache=True, **options)(named)
-        return njit(signature, cache=True, **options)(named)
+        dispatcher = njit(**options)(named)  # the cache set before anything compiles
+        if not is_jitted(dispatcher):  # NUMBA_DISABLE_JIT=1: the plain function, as njit(signature) gives
+            return dispatcher
+        cache = _numba.kernel_cache(named, cache_stamp(named))
+        if cache is None:
+            dispatcher.enable_caching()
+        else:
+            dispatcher._cache = cache
     except RuntimeError as error:  # "cannot cache function ...: no locator available": no folder can be written
         if "cannot cache" not in str(error):
             raise
         warnings.warn(f"numba's cache cannot be used ({' '.join(str(error).split())}); kernels are compiled for this "
                       "run only", NumbaCacheWarning, stacklevel=2)
-    return njit(signature, **options)(py_func) if signature is not None else njit(**options)(py_func)
+        return njit(signature, **options)(py_func) if signature is not None else njit(**options)(py_func)
+    if signature is not None:  # as njit(signature) does: compiled now, and for that signature only
+        dispatcher.compile(signature)
+        dispatcher.disable_compile()
+    return dispatcher
+
+
+def compile_mode():
+    """How this process compiles kernels, beside their sources (the last part of :func:`cached_njit`'s names):
+    ``"inline"`` (compiled into their callers, :data:`~tetherlib.core._numba.INLINE`) or ``"plain"`` (ordinary
+    ``@njit`` functions), with ``o`` where LLVM optimises a dispatcher's library once
+    (:data:`~tetherlib.core._numba.OPTIMISE_ONCE`) and ``f`` where it runs only the full module passes
+    (:data:`~tetherlib.core._numba.FULL_PASSES_ONLY`).  Each mode gives other machine code (the plain one numba's
+    default error model too), so each has cache files of its own."""
+    if not _numba.INLINE:
+        return "plain"
+    return "inline" + ("o" if _numba.OPTIMISE_ONCE else "") + ("f" if _numba.FULL_PASSES_ONLY else "")
+
+
+def cache_stamp(py_func):
+    """What a cached dispatcher of ``py_func`` was compiled from: SHA-256 (hex) of the kernel sources
+    (:func:`source_hash`) and of ``py_func``'s own source file (where it is not one of them)."""
+    path = Path(py_func.__code__.co_filename)
+    own = digest_file(str(path)) if path.resolve().parent != SOURCES else ""
+    return hashlib.sha256(f"{source_hash()}\0{own}".encode()).hexdigest()
+
+
+@functools.lru_cache(maxsize=None)
+def digest_file(path):
+    """SHA-256 (hex) of the file at ``path`` ("" where it cannot be read; read once per process)."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return ""
 
 
 def kernel(signature):

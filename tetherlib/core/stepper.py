@@ -331,6 +331,141 @@ def _record(times_out, states_out, row, t, state):
     return row + 1
 
 
+ORBIT_ARGS = (int64, float64, float64, float64, float64, float64)
+"""The numba types of the model arguments every stepper piece passes to ``_f``: model, length_ratio, mass_fraction,
+tether_mass, eccentricity, anomaly."""
+
+
+@kernel(Tuple((STATE, STATE, float64))(float64, float64, float64, float64, float64, float64, float64, float64,
+                                       *ORBIT_ARGS))
+def _start(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, model, length_ratio, mass_fraction,
+           tether_mass, eccentricity, anomaly):
+    """(y, k1, h): the integrated state at release from rest (arguments as :func:`deploy`), its derivative, and
+    :func:`initial_step` (before ``max_step`` caps it)."""
+    y = (initial_length, lp0, pitch, 0.0, roll, 0.0)
+    if model != SPHERICAL:
+        y = cartesian_from_spherical(y)
+    k1 = _f(y, 0.0, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    h = initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass, eccentricity,
+                     anomaly)
+    return y, k1, h
+
+
+@kernel(boolean(float64, float64))
+def _step_underflows(t, h):
+    """Whether the step size ``h`` at ``t`` is too small (or not finite) to go on: the run has failed."""
+    return h <= 10.0 * 2.220446049250313e-16 * _max(abs(t), 1e-300) or not math.isfinite(h)
+
+
+ATTEMPT = Tuple((STATE, STATE, STATE, STATE, STATE, STATE, float64, boolean))
+"""What :func:`_attempt` returns: y_new, k3 … k7, the error norm, and whether all of it is finite."""
+
+
+@kernel(ATTEMPT(STATE, STATE, float64, float64, float64, float64, float64, float64, *ORBIT_ARGS))
+def _attempt(y, k1, t, h, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass, eccentricity,
+             anomaly):
+    """One Dormand–Prince step attempt of size ``h`` from ``(t, y)``, ``k1`` = f(t, y).
+
+    Returns ``(y_new, k3, k4, k5, k6, k7, error_norm, finite)``: the 5th-order solution at t + h, the stages the
+    continuous extension needs (``k7`` = f(t + h, y_new)), SciPy's rms norm of the error estimate, and whether
+    the norm, ``y_new`` and ``k7`` are all finite.  The lane kernel (:mod:`~tetherlib.core.lanes`) calls it for
+    every lane with the same arguments, so that both do the same operations in the same order.
+    """
+    # The stages: y + h Σ_j a_ij k_j, the sum in the order of the tableau's row.
+    k2 = _f(_plus_times(y, h * A21, k1), t + C2 * h, tension, drag, model, length_ratio, mass_fraction,
+            tether_mass, eccentricity, anomaly)
+    k3 = _f(_plus_times(y, h, _plus_times(_times(A31, k1), A32, k2)), t + C3 * h,
+            tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    k4 = _f(_plus_times(y, h, _plus_times(_plus_times(_times(A41, k1), A42, k2), A43, k3)), t + C4 * h,
+            tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    k5 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_times(A51, k1), A52, k2), A53, k3), A54, k4)),
+            t + C5 * h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    k6 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(A61, k1), A62, k2), A63, k3),
+                                                      A64, k4), A65, k5)),
+            t + h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    y_new = _plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(B1, k1), B3, k3), B4, k4),
+                                                      B5, k5), B6, k6))
+    k7 = _f(y_new, t + h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    # The rms norm of the error estimate h Σ E_i k_i, scaled by atol + rtol max(|y|, |y_new|).
+    error = _times(h, _plus_times(_plus_times(_plus_times(_plus_times(_plus_times(_times(E1, k1), E3, k3), E4, k4),
+                                                                      E5, k5), E6, k6), E7, k7))
+    error_norm = _rms_norm(error, y, y_new, rtol, atol)
+    return y_new, k3, k4, k5, k6, k7, error_norm, math.isfinite(error_norm) and _all_finite(y_new, k7)
+
+
+@kernel(float64(float64, float64, boolean))
+def _shrunk_step(h, error_norm, finite):
+    """The step size after a rejected attempt (error norm ≥ 1, or something not finite)."""
+    if not finite:
+        return h * MIN_FACTOR
+    return h * _max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+
+
+@kernel(float64(float64, float64, boolean))
+def _grown_step(h, error_norm, rejected_last):
+    """The next step size after an accepted step (``max_step`` not yet applied): SciPy's controller."""
+    if error_norm == 0.0:
+        factor = MAX_FACTOR
+    else:
+        factor = _min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+    if rejected_last:
+        factor = _min(1.0, factor)
+    return h * factor
+
+
+@kernel(Tuple((float64, float64, boolean, boolean))(STATE, STATE, STATE, STATE, boolean, int64))
+def _event_suspected(y, k1, y_new, k7, cartesian, event_checks):
+    """Whether an accepted step from ``y`` (derivative ``k1``) to ``y_new`` (``k7``) is to be searched for an event.
+
+    Returns ``(rate_new, excess_new, dip, search)``: the L′-signed event quantity and L − 1 at the step's end,
+    whether L′ may dip below 0 inside the step and recover, and whether :func:`_locate` is to search the step.
+    """
+    rate_new = _event_value(y_new, 0, cartesian)
+    excess_new = _event_value(y_new, 1, cartesian)
+    # L′ may dip below 0 and recover inside one step: where its slope turns from − to +,
+    # the step is searched too, so that such a stop is not stepped over.
+    dip = False
+    if event_checks == 0 and rate_new > 0.0 and excess_new < 0.0:
+        # d/dt of the L′-signed quantity at both ends of the step: L″, or |v|² + r·a
+        if cartesian:
+            slope = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]
+                     + y[0] * k1[3] + y[1] * k1[4] + y[2] * k1[5])
+            slope_new = (y_new[3] * y_new[3] + y_new[4] * y_new[4] + y_new[5] * y_new[5]
+                         + y_new[0] * k7[3] + y_new[1] * k7[4] + y_new[2] * k7[5])
+        else:
+            slope, slope_new = k1[1], k7[1]
+        dip = slope < 0.0 and slope_new > 0.0
+    return rate_new, excess_new, dip, rate_new <= 0.0 or excess_new >= 0.0 or dip or event_checks > 1
+
+
+EVENT = Tuple((float64, float64, int64, STATE))
+"""What :func:`_step_event` returns: σ (> 1: no event), final length, outcome, state at the event."""
+
+
+@kernel(EVENT(STATE, float64, STATE, STATE, STATE, STATE, STATE, STATE, STATE, boolean, int64))
+def _step_event(y, h, k1, k3, k4, k5, k6, k7, y_new, cartesian, event_checks):
+    """The terminal event on an accepted step from ``y`` to ``y_new`` (stages as :func:`_locate`), if any.
+
+    Returns ``(sigma, final_length, outcome, state_event)``: σ in (0, 1] where the event is (σ > 1, and the other
+    three meaningless, when there is none), L̃ there, :data:`STOPPED` or :data:`FULL`, and the state there in the
+    integrated form.
+    """
+    rate_new, excess_new, dip, search = _event_suspected(y, k1, y_new, k7, cartesian, event_checks)
+    if search:
+        sigma, outcome, state_event = _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, event_checks, dip,
+                                              rate_new, excess_new)
+        if sigma <= 1.0:
+            if outcome == FULL:
+                final_length = 1.0
+            elif cartesian:
+                final_length = math.sqrt(state_event[0] * state_event[0] + state_event[1] * state_event[1]
+                                         + state_event[2] * state_event[2])
+            else:
+                final_length = state_event[0]
+            return sigma, final_length, outcome, state_event
+    return 2.0, math.nan, STOPPED, y_new
+
+
 @kernel(Tuple((float64, int64, int64, float64, int64, STATE))(
     float64, float64, float64, float64, float64, float64, float64, float64, float64, int64, int64, float64, float64,
     float64, float64, float64, int64, FLOATS, STATES))
@@ -394,90 +529,38 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         whichever form was integrated (NaN if failed).
     """
     cartesian = model != SPHERICAL
-    y = (initial_length, lp0, pitch, 0.0, roll, 0.0)
-    if cartesian:
-        y = cartesian_from_spherical(y)
-    k1 = _f(y, 0.0, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
+    y, k1, h = _start(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, model, length_ratio, mass_fraction,
+                      tether_mass, eccentricity, anomaly)
     t = 0.0
     recorded = _record(times_out, states_out, 0, t, y)
-    h = _min(initial_step(y, k1, tension, drag, rtol, atol, model, length_ratio, mass_fraction, tether_mass,
-                          eccentricity, anomaly), max_step)
+    h = _min(h, max_step)
     accepted = 0
     rejected_last = False
     for _ in range(max_steps):
-        if h <= 10.0 * 2.220446049250313e-16 * _max(abs(t), 1e-300) or not math.isfinite(h):
+        if _step_underflows(t, h):
             break
-        # The stages: y + h Σ_j a_ij k_j, the sum in the order of the tableau's row.
-        k2 = _f(_plus_times(y, h * A21, k1), t + C2 * h, tension, drag, model, length_ratio, mass_fraction,
-                tether_mass, eccentricity, anomaly)
-        k3 = _f(_plus_times(y, h, _plus_times(_times(A31, k1), A32, k2)), t + C3 * h,
-                tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
-        k4 = _f(_plus_times(y, h, _plus_times(_plus_times(_times(A41, k1), A42, k2), A43, k3)), t + C4 * h,
-                tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
-        k5 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_times(A51, k1), A52, k2), A53, k3), A54, k4)),
-                t + C5 * h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
-        k6 = _f(_plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(A61, k1), A62, k2), A63, k3),
-                                                          A64, k4), A65, k5)),
-                t + h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
-        y_new = _plus_times(y, h, _plus_times(_plus_times(_plus_times(_plus_times(_times(B1, k1), B3, k3), B4, k4),
-                                                          B5, k5), B6, k6))
-        k7 = _f(y_new, t + h, tension, drag, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly)
-        # The rms norm of the error estimate h Σ E_i k_i, scaled by atol + rtol max(|y|, |y_new|).
-        error = _times(h, _plus_times(_plus_times(_plus_times(_plus_times(_plus_times(_times(E1, k1), E3, k3), E4, k4),
-                                                                          E5, k5), E6, k6), E7, k7))
-        error_norm = _rms_norm(error, y, y_new, rtol, atol)
-        if not (math.isfinite(error_norm) and _all_finite(y_new, k7)):
-            h *= MIN_FACTOR
-            rejected_last = True
-            continue
-        if error_norm >= 1.0:
-            h *= _max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+        y_new, k3, k4, k5, k6, k7, error_norm, finite = _attempt(y, k1, t, h, tension, drag, rtol, atol, model,
+                                                                 length_ratio, mass_fraction, tether_mass,
+                                                                 eccentricity, anomaly)
+        if not finite or error_norm >= 1.0:
+            h = _shrunk_step(h, error_norm, finite)
             rejected_last = True
             continue
         accepted += 1
         # Terminal events inside [t, t + h], located on the continuous extension.
-        rate_new = _event_value(y_new, 0, cartesian)
-        excess_new = _event_value(y_new, 1, cartesian)
-        # L′ may dip below 0 and recover inside one step: where its slope turns from − to +,
-        # the step is searched too, so that such a stop is not stepped over.
-        dip = False
-        if event_checks == 0 and rate_new > 0.0 and excess_new < 0.0:
-            # d/dt of the L′-signed quantity at both ends of the step: L″, or |v|² + r·a
-            if cartesian:
-                slope = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]
-                         + y[0] * k1[3] + y[1] * k1[4] + y[2] * k1[5])
-                slope_new = (y_new[3] * y_new[3] + y_new[4] * y_new[4] + y_new[5] * y_new[5]
-                             + y_new[0] * k7[3] + y_new[1] * k7[4] + y_new[2] * k7[5])
-            else:
-                slope, slope_new = k1[1], k7[1]
-            dip = slope < 0.0 and slope_new > 0.0
-        if rate_new <= 0.0 or excess_new >= 0.0 or dip or event_checks > 1:
-            sigma_event, outcome, state_event = _locate(y, h, k1, k3, k4, k5, k6, k7, cartesian, event_checks, dip,
-                                                        rate_new, excess_new)
-            if sigma_event <= 1.0:
-                final_time = t + sigma_event * h
-                if outcome == FULL:
-                    final_length = 1.0
-                elif cartesian:
-                    final_length = math.sqrt(state_event[0] * state_event[0] + state_event[1] * state_event[1]
-                                             + state_event[2] * state_event[2])
-                else:
-                    final_length = state_event[0]
-                recorded = _record(times_out, states_out, recorded, final_time, state_event)
-                end_state = state_event if cartesian else cartesian_from_spherical(state_event)
-                return final_length, outcome, accepted, final_time, recorded, end_state
+        sigma, final_length, outcome, state_event = _step_event(y, h, k1, k3, k4, k5, k6, k7, y_new, cartesian,
+                                                                event_checks)
+        if sigma <= 1.0:
+            final_time = t + sigma * h
+            recorded = _record(times_out, states_out, recorded, final_time, state_event)
+            end_state = state_event if cartesian else cartesian_from_spherical(state_event)
+            return final_length, outcome, accepted, final_time, recorded, end_state
         t += h
         y = y_new
         k1 = k7
         recorded = _record(times_out, states_out, recorded, t, y)
-        if error_norm == 0.0:
-            factor = MAX_FACTOR
-        else:
-            factor = _min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
-        if rejected_last:
-            factor = _min(1.0, factor)
+        h = _min(_grown_step(h, error_norm, rejected_last), max_step)
         rejected_last = False
-        h = _min(h * factor, max_step)
     return math.nan, FAILED, accepted, t, recorded, (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
 
 
