@@ -2,10 +2,14 @@
 
 Run with ``.venv/bin/python benchmarks/bench_cold_start.py [--repeats N] [--source DIR]``.
 Each repeat starts a fresh Python with a fresh ``NUMBA_CACHE_DIR``, imports tetherlib and
-computes one default 37 × 37 map (cold), then does the same again with that cache (warm), then
-with that cache from a copy of the package in another folder, its files newer (a fresh clone or
-a reinstall on the same machine: ``tetherlib.core._numba.kernel_cache``); wall and CPU seconds
-(the CPU figure is less disturbed by other jobs on the machine).  Then
+computes one default 37 × 37 map with the package's own compiled kernel turned off
+(``TETHERLIB_SHIPPED_KERNELS=0``: "compiled", what a CPU unlike the development machine's sees), then
+does the same again with that cache (warm), then with that cache from a copy of the package in
+another folder, its files newer (a fresh clone or a reinstall on the same machine:
+``tetherlib.core._numba.kernel_cache``), then with another empty cache and the shipped kernel on
+("shipped": a fresh clone or install on a CPU like the development machine's,
+``tetherlib/data/kernels``); wall and CPU seconds (the CPU figure is less disturbed by other jobs on
+the machine), and issue 33's targets for the first map (under 2 s of CPU here, under 3 s anywhere).  Then
 one cold run records where the compile time goes: the CPU seconds of numba's loading its
 implementations (:func:`tetherlib.core._numba.registries_loaded`), of each kernel's own typing
 and lowering (callees excluded; :mod:`tetherlib.core.kernel`), of each numba dispatcher's (the
@@ -27,6 +31,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+
+from _targets import verdict  # benchmarks/_targets.py (this script's folder is first on sys.path)
 
 TIMED = """
 import resource, time
@@ -142,7 +148,7 @@ def count_instructions(env, cwd):
     for label, code in (("numba's own start (import, one tiny function)", BASELINE),
                         ("cold start: import tetherlib + first default map", COLD)):
         with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
-            total, by_object = instructions(code, dict(env, NUMBA_CACHE_DIR=cache), cwd)
+            total, by_object = instructions(code, dict(env, NUMBA_CACHE_DIR=cache, TETHERLIB_SHIPPED_KERNELS="0"), cwd)
         python = sum(n for name, n in by_object.items() if name.startswith("libpython"))
         llvm = by_object.get("libllvmlite.so", 0)
         counted = f"{total / 1e9:.2f} (Python {python / 1e9:.2f}, LLVM {llvm / 1e9:.2f})"
@@ -210,22 +216,32 @@ def main():
             save(figures, note, args.source)
         return
     figures = {}
+    first_map_cpu = {label: [] for label in ("compiled", "warm", "fresh clone", "shipped")}
     for repeat in range(args.repeats):
         with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache, \
                 tempfile.TemporaryDirectory(prefix="tetherlib-clone-") as clone:
-            env["NUMBA_CACHE_DIR"] = cache
+            compiling = dict(env, NUMBA_CACHE_DIR=cache, TETHERLIB_SHIPPED_KERNELS="0")
             rows = []
-            for label in ("cold", "warm", "fresh clone"):
-                run_env, run_cwd = env, cwd
+            for label in ("compiled", "warm", "fresh clone", "shipped"):
+                run_env, run_cwd = compiling, cwd
                 if label == "fresh clone":
-                    run_env, run_cwd = dict(env, PYTHONPATH=copy_of_package(args.source, clone)), clone
+                    run_env, run_cwd = dict(compiling, PYTHONPATH=copy_of_package(args.source, clone)), clone
+                elif label == "shipped":
+                    run_env = dict(env, NUMBA_CACHE_DIR=os.path.join(cache, "shipped"))
                 imported, mapped, import_cpu, cpu = (float(x) for x in run(TIMED, run_env, run_cwd).split())
+                first_map_cpu[label].append(cpu)
                 rows.append(f"{label}: import {imported:.2f} s + first map {mapped:.2f} s wall, "
                             f"{cpu:.2f} s CPU ({import_cpu:.2f} s of it importing)")
         print("  " + " | ".join(rows), flush=True)
         figures[f"run {repeat + 1}"] = " | ".join(rows)
+    for label, limit, where in (("shipped", 2.0, "on a CPU like the shipped kernel's"),
+                                ("compiled", 3.0, "on any other CPU (compiled)")):
+        line = f"first map, CPU seconds, {where}: " + verdict(first_map_cpu[label], limit, scale=1.0, unit="s")
+        print(line)
+        figures[f"target, first map {label}"] = line
     with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
         env["NUMBA_CACHE_DIR"] = cache
+        env["TETHERLIB_SHIPPED_KERNELS"] = "0"  # where a compilation's time goes
         print("where a cold start's CPU time goes:")
         where = run(WHERE, env, cwd)
         print(where, end="")

@@ -172,8 +172,9 @@ def test_sweep_text_reports_computed_and_reused_chunks(tmp_path):
 
 @pytest.mark.slow
 def test_first_run_says_it_compiles_and_later_runs_do_not(tmp_path):
-    # A fresh numba cache is what a first run after installing sees.
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    # A fresh numba cache is what a first run after installing sees (on a CPU unlike the one of the package's own
+    # compiled kernel: tetherlib/data/kernels off).
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), TETHERLIB_SHIPPED_KERNELS="0")
     command = [sys.executable, "-m", "tetherlib", "map", "--lp0", "1", "--tension", "1", "--step-deg", "30", "--json"]
     cold = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
     assert cold.returncode == 0, cold.stderr

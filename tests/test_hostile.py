@@ -572,7 +572,7 @@ def test_a_numba_cache_that_cannot_be_written_is_a_warning_and_the_run_goes_on(t
     written, and the map is computed all the same, with one warning."""
     package = tmp_path / "copy"
     shutil.copytree(os.path.dirname(tetherlib.__file__), package / "tetherlib",
-                    ignore=shutil.ignore_patterns("__pycache__", "studies"))
+                    ignore=shutil.ignore_patterns("__pycache__", "studies", "*.nbi", "*.nbc"))
     env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
     env["PYTHONPATH"] = str(package)
     done = subprocess.run([sys.executable, "-c", NUMBA_DISK_FULL, *MAP, "--json"], env=env, cwd=tmp_path,

@@ -201,7 +201,7 @@ def test_a_map_dispatcher_is_optimised_once_and_keeps_no_copy_of_an_inlined_kern
               "                  is _numba._full_passes_only,\n"
               "                  [f.name for f in library.get_defined_functions()]]))\n")
     run = subprocess.run([sys.executable, "-c", report], capture_output=True, text=True, check=True,
-                         env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
+                         env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), TETHERLIB_SHIPPED_KERNELS="0"))  # compiled here
     functions_passes_skipped, full_passes_only, defined = json.loads(run.stdout.splitlines()[-1])
     assert functions_passes_skipped and full_passes_only
     assert not any("_plus_times" in name or "_rms_norm" in name for name in defined)  # inlined, then dropped

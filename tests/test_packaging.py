@@ -17,6 +17,7 @@ import zipfile
 import pytest
 
 import tetherlib
+from tetherlib.core import _numba
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 UV = pathlib.Path(sys.executable).with_name("uv")
@@ -44,7 +45,7 @@ def wheel(tmp_path_factory):
     source = tmp_path_factory.mktemp("source")
     for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")  # numba's in-tree cache is in __pycache__; data/kernels ships
     shutil.copytree(ROOT / "tetherlib", source / "tetherlib", ignore=ignore)
     shutil.copytree(ROOT / "book" / "studies", source / "book" / "studies", ignore=ignore)  # beside it, as here
     out = tmp_path_factory.mktemp("dist")
@@ -79,6 +80,8 @@ def test_the_wheel_holds_the_library_and_its_javascript_not_the_books_studies(wh
     assert package and all(name.startswith("tetherlib/") for name in package), sorted(package)
     assert {"tetherlib/__init__.py", "tetherlib/cli.py", "tetherlib/core/stepper.py", "tetherlib/explorer.py",
             "tetherlib/explorer.js", "tetherlib/data/explorer_background.npz"} <= package
+    shipped = {f"tetherlib/data/kernels/{path.name}" for path in pathlib.Path(_numba.SHIPPED_KERNELS).iterdir()}
+    assert shipped and shipped <= package  # the first map's compiled kernel (tests/test_shipped_kernels.py)
     assert not [name for name in names if "studies" in name]
     assert wheel.name == f"tetherlib-{tetherlib.__version__}-py3-none-any.whl" and tetherlib.__version__ == "0.5.0"
 

@@ -26,9 +26,9 @@ that, so this module reaches past it, and nothing else in tetherlib does:
   scalars is turned down at once, not after NumPy's loop for it has been looked up
   (:func:`scalar_operators_skip_numpy_rules`);
 * numba's cache classes (``numba.core.caching``: ``FunctionCache``, its implementation's
-  ``_locator_classes``, the in-tree locator), for a cache whose files do not depend on the folder the
-  package is in (:func:`kernel_cache`), so that a fresh clone or a reinstalled package loads the
-  kernels another copy of the same sources compiled.
+  ``_locator_classes``, the cache file's ``_index_name``), for a cache whose files do not depend on the
+  folder the package is in (:func:`kernel_cache`), so that a fresh clone or a reinstalled package loads
+  the kernels another copy of the same sources compiled, or the package's own (:data:`SHIPPED_KERNELS`).
 
 Every name is looked up and its shape checked when this module is imported.  :data:`INLINE` says
 whether all of the first two groups are there; when they are not (a numba release that renamed one),
@@ -346,6 +346,42 @@ KERNEL_CACHE_FOLDER = "tetherlib-kernels"
 """The folder, under ``NUMBA_CACHE_DIR`` or numba's per-user cache folder, of the dispatchers :func:`kernel_cache`
 caches (the same for every copy of the package)."""
 
+SHIPPED_KERNELS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "kernels")
+"""The package's own numba cache files (``tetherlib/data/kernels``): the dispatcher of the first default map, as
+:func:`kernel_cache` files it, compiled on the development machine by ``tools/ship_kernels.py``.  Where a dispatcher
+is not in the cache, :func:`kernel_cache` copies its shipped files there and loads them if numba's index takes
+them: the same sources (the file name has their digest, the index its stamp), numba's version, Python's, and the
+CPU's name and features.  On any other CPU the map compiles as before.  ``TETHERLIB_SHIPPED_KERNELS=0`` turns this
+off (the benchmarks of the compile itself)."""
+
+
+def shipped_kernels_enabled():
+    """Whether :func:`kernel_cache` may take the package's own cache files (``TETHERLIB_SHIPPED_KERNELS`` is not 0)."""
+    return os.environ.get("TETHERLIB_SHIPPED_KERNELS", "1").strip() != "0"
+
+
+def _copy_shipped(cache_path, index_name):
+    """Copy the shipped index ``index_name`` and its data files into ``cache_path`` if they are there and the cache
+    has no index of that name; whether it did.  Each file is written to a temporary name and renamed, the index
+    last, so a process reading the cache meanwhile sees all of them or none."""
+    shipped_index = os.path.join(SHIPPED_KERNELS, index_name)
+    if not shipped_kernels_enabled() or not os.path.isfile(shipped_index) or os.path.exists(
+            os.path.join(cache_path, index_name)):
+        return False
+    stem = index_name[:-len(".nbi")]
+    names = [name for name in os.listdir(SHIPPED_KERNELS) if name.startswith(stem + ".") and name.endswith(".nbc")]
+    for name in names + [index_name]:
+        temporary = os.path.join(cache_path, f".{name}.{os.getpid()}.tmp")
+        try:
+            with open(os.path.join(SHIPPED_KERNELS, name), "rb") as source, open(temporary, "wb") as target:
+                target.write(source.read())
+            os.replace(temporary, os.path.join(cache_path, name))
+        except OSError:  # a full disk, a folder that cannot be written: numba compiles (and says why it cannot save)
+            with contextlib.suppress(OSError):
+                os.remove(temporary)
+            return False
+    return True
+
 
 def kernel_cache(py_func, stamp):
     """A numba cache for the dispatcher of ``py_func`` whose files are found by every copy of the same sources, or
@@ -353,31 +389,31 @@ def kernel_cache(py_func, stamp):
 
     numba's own locators file a function's cache under the absolute path of its source folder (in that folder's
     ``__pycache__``, or a subfolder of ``NUMBA_CACHE_DIR`` or of numba's per-user cache folder named for the path),
-    so a second clone of the repository, or a reinstalled package, compiles everything again.  Here, in numba's
-    order: with ``NUMBA_CACHE_DIR`` set, ``$NUMBA_CACHE_DIR/tetherlib-kernels``; else the source folder's
-    ``__pycache__`` (as numba; shared by nothing else); where that cannot be written, ``tetherlib-kernels`` in
-    numba's per-user cache folder (e.g. ``~/.cache/numba``).  In the two shared folders the index's source stamp is
-    ``stamp`` (the caller's digest of every source compiled into the dispatcher) in place of numba's hash of one
-    file; numba's index key adds the signature, the function's bytecode, the CPU's name and features and numba's
+    and stamp it with that one file's digest.  Here, in numba's order: with ``NUMBA_CACHE_DIR`` set,
+    ``$NUMBA_CACHE_DIR/tetherlib-kernels``; else the source folder's ``__pycache__`` (as numba); where that cannot
+    be written, ``tetherlib-kernels`` in numba's per-user cache folder (e.g. ``~/.cache/numba``).  In each the
+    index's source stamp is ``stamp`` (the caller's digest of every source compiled into the dispatcher) in place of
+    numba's; numba's index key adds the signature, the function's bytecode, the CPU's name and features and numba's
     version, and the file name the function's qualified name and Python's version: two copies share a compiled
-    dispatcher only when all of those are equal.
+    dispatcher only when all of those are equal.  A dispatcher the cache lacks is looked for among the package's
+    own (:data:`SHIPPED_KERNELS`), under the same rules.
     """
     try:
         from numba.core import caching
     except ImportError:
         return None
-    needed = ("FunctionCache", "CompileResultCacheImpl", "InTreeCacheLocator", "_CacheLocator")
+    needed = ("FunctionCache", "CompileResultCacheImpl", "_CacheLocator")
     if not all(isinstance(getattr(caching, name, None), type) for name in needed) or not isinstance(
             getattr(caching.CompileResultCacheImpl, "_locator_classes", None), list):
         return None
 
     class Shared(caching._CacheLocator):
-        """A folder shared by every copy of the sources, the stamp the caller's digest."""
+        """A folder of the caches of this package's dispatchers, the stamp the caller's digest."""
 
         def __init__(self, py_func, py_file, folder):
             self._py_file = py_file
             self._lineno = py_func.__code__.co_firstlineno
-            self._cache_path = os.path.join(folder, KERNEL_CACHE_FOLDER)
+            self._cache_path = folder
 
         def get_cache_path(self):
             return self._cache_path
@@ -389,12 +425,12 @@ def kernel_cache(py_func, stamp):
             return str(self._lineno)
 
         @classmethod
-        def base(cls):
+        def folder(cls, py_file):
             raise NotImplementedError
 
         @classmethod
         def from_function(cls, py_func, py_file):
-            folder = cls.base()
+            folder = cls.folder(py_file)
             if not folder or not os.path.exists(py_file):
                 return None
             self = cls(py_func, py_file, folder)
@@ -406,28 +442,38 @@ def kernel_cache(py_func, stamp):
 
     class UserProvided(Shared):
         @classmethod
-        def base(cls):
+        def folder(cls, py_file):
             from numba.core import config
 
-            return config.CACHE_DIR
+            return config.CACHE_DIR and os.path.join(config.CACHE_DIR, KERNEL_CACHE_FOLDER)
+
+    class InTree(Shared):
+        @classmethod
+        def folder(cls, py_file):
+            return os.path.join(os.path.dirname(py_file), "__pycache__")
 
     class UserWide(Shared):
         @classmethod
-        def base(cls):
+        def folder(cls, py_file):
             from numba.misc.appdirs import AppDirs
 
-            return AppDirs(appname="numba", appauthor=False).user_cache_dir
+            return os.path.join(AppDirs(appname="numba", appauthor=False).user_cache_dir, KERNEL_CACHE_FOLDER)
 
     implementation = type("KernelCacheImpl", (caching.CompileResultCacheImpl,),
-                          {"_locator_classes": [UserProvided, caching.InTreeCacheLocator, UserWide]})
+                          {"_locator_classes": [UserProvided, InTree, UserWide]})
 
     class KernelCache(caching.FunctionCache):
         _impl_class = implementation
 
         def load_overload(self, sig, target_context):
             """numba's, its implementations loaded first without ``scipy.linalg`` (:func:`registries_loaded`): the
-            first thing a dispatcher does when it compiles, whoever calls it."""
+            first thing a dispatcher does when it compiles, whoever calls it; then, if that found nothing, the
+            package's own files of the dispatcher (:data:`SHIPPED_KERNELS`), if numba's index takes them."""
             registries_loaded()
-            return super().load_overload(sig, target_context)
+            found = super().load_overload(sig, target_context)
+            index_name = getattr(getattr(self, "_cache_file", None), "_index_name", None)
+            if found is None and isinstance(index_name, str) and _copy_shipped(self._cache_path, index_name):
+                found = super().load_overload(sig, target_context)
+            return found
 
     return KernelCache(py_func)
