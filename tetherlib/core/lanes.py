@@ -59,9 +59,28 @@ INPUT, INPUT_INDEX = Array(float64, 1, "C", readonly=True), Array(int64, 1, "C",
 """Read-only contiguous arrays (writable ones convert)."""
 
 
+CACHE_LINE = 64
+"""Bytes in a cache line of the CPUs this runs on (x86-64, ARM64)."""
+
+
+def _lines_of_their_own(slices, shape, dtype):
+    """An uninitialised array of shape ``(slices, *shape)`` whose items ``[i]`` start on a cache line and share none:
+    each padded to whole lines, the whole aligned, so that threads writing to neighbouring slices' scratch never
+    write to one line (which would bounce it between their cores at every step: false sharing)."""
+    dtype = np.dtype(dtype)
+    size = int(np.prod(shape)) * dtype.itemsize
+    padded = -(-size // CACHE_LINE) * CACHE_LINE
+    raw = np.empty(slices * padded + CACHE_LINE, np.uint8)
+    start = -raw.ctypes.data % CACHE_LINE
+    rows = raw[start:start + slices * padded].reshape(slices, padded)[:, :size]
+    return rows.view(dtype).reshape((slices, *shape))
+
+
 def scratch(slices):
-    """The scratch of ``slices`` calls of :func:`deploy_lanes` at a time: ``(lanes, counters)``, index 0 one per call."""
-    return np.empty((slices, ROWS * LANES)), np.empty((slices, COUNTERS, LANES), np.int64)
+    """The scratch of ``slices`` calls of :func:`deploy_lanes` at a time: ``(lanes, counters)``, index 0 one per call,
+    each call's in cache lines of its own."""
+    return (_lines_of_their_own(slices, (ROWS * LANES,), np.float64),
+            _lines_of_their_own(slices, (COUNTERS, LANES), np.int64))
 
 
 @kernel(STATE(LANE_FLOATS, int64, int64))
