@@ -25,9 +25,12 @@ from tetherlib.core import _numba, batch
 compiled = []
 with _numba.compiles_announced(lambda: compiled.append(True)):
     result = tetherlib.deployment_map(1.8332, 2.1891)
-stats = batch.deploy_range_for(1).stats
-print(json.dumps({"package": tetherlib.__file__, "compiled": bool(compiled), "hits": sum(stats.cache_hits.values()),
-                  "steps": int(result.steps.sum()),
+    tetherlib.sweep([1.0, 2.0], [1.0], step_deg=30, progress=False, cache=False)  # writable task arrays
+    tetherlib.deploy_attitudes(1.0, 1.0, [10.0, 20.0], [0.0, 5.0])
+dispatcher = batch.deploy_range_for(1)
+stats = dispatcher.stats
+print(json.dumps({"package": tetherlib.__file__, "compiled": len(compiled), "hits": sum(stats.cache_hits.values()),
+                  "specialisations": len(dispatcher.signatures), "steps": int(result.steps.sum()),
                   "bits": hashlib.sha256(result.final_length.tobytes() + result.steps.tobytes()).hexdigest()}))
 """
 
@@ -67,18 +70,19 @@ def test_the_shipped_kernel_is_of_these_sources():
 
 @pytest.mark.slow
 def test_a_fresh_cache_takes_the_shipped_kernel_with_the_bits_of_a_compilation(tmp_path):
-    """The same first map with an empty cache: with the shipped files off it compiles; with them on, on the CPU they
-    were made on, it compiles nothing and loads them (a cache hit), and every final length and step count is the
-    same; the cache then holds them, so the next run loads them from there."""
+    """The same first map (then a sweep and a list of attitudes, whose task arrays are writable) with an empty cache:
+    with the shipped files off it compiles one specialisation of the lane kernel for all three; with them on, on the
+    CPU they were made on, it compiles nothing and loads them (a cache hit), and every final length and step count
+    is the same; the cache then holds them, so the next run loads them from there."""
     package = pathlib.Path(tetherlib.__file__).parent.parent
     compiled = first_map(package, tmp_path / "off", TETHERLIB_SHIPPED_KERNELS="0")
-    assert compiled["compiled"] and compiled["hits"] == 0
+    assert compiled["compiled"] == 1 and compiled["hits"] == 0 and compiled["specialisations"] == 1
     shipped = first_map(package, tmp_path / "on")
     assert shipped["bits"] == compiled["bits"] and shipped["steps"] == compiled["steps"]
     if this_cpu() not in shipped_targets():
         assert shipped["compiled"]
         pytest.skip(f"the shipped kernel is for {sorted(shipped_targets())[0][1]}, this CPU is {this_cpu()[1]}")
-    assert not shipped["compiled"] and shipped["hits"] == 1
+    assert not shipped["compiled"] and shipped["hits"] == 1 and shipped["specialisations"] == 1
     names = {path.name for path in pathlib.Path(_numba.SHIPPED_KERNELS).iterdir()}
     assert names <= {path.name for path in (tmp_path / "on" / _numba.KERNEL_CACHE_FOLDER).iterdir()}
     assert first_map(package, tmp_path / "on") == shipped

@@ -241,6 +241,17 @@ def thread_count():
     return max(1, int(config.NUMBA_NUM_THREADS))
 
 
+def _read_only(array):
+    """``array``, or a read-only view of it: the kernel's inputs are always read-only arrays, so that maps (whose grid
+    arrays are read-only), sweeps and attitude lists run one compiled specialisation of the lane kernel, not two
+    (numba types a writable and a read-only array apart), and the shipped one serves them all."""
+    if not array.flags.writeable:
+        return array
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
 def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initial_length,
                 rtol, atol, max_steps, model, length_ratio, mass_fraction, tether_mass, eccentricity, anomaly,
                 event_checks, final_length, outcome, steps, final_time, end_state):
@@ -256,6 +267,8 @@ def deploy_many(lp0, tension, drag, task_parameter, task_pitch, task_roll, initi
     (``task_parameter`` int64, ``outcome`` int8, ``steps`` int64).
     """
     count = task_parameter.shape[0]
+    lp0, tension, drag, task_parameter, task_pitch, task_roll = (
+        _read_only(array) for array in (lp0, tension, drag, task_parameter, task_pitch, task_roll))
     arguments = (lp0, tension, drag, task_parameter, task_pitch, task_roll, float(initial_length), float(rtol),
                  float(atol), int(max_steps), int(model), float(length_ratio), float(mass_fraction),
                  float(tether_mass), float(eccentricity), float(anomaly), int(event_checks), np.empty(0), np.empty((0, 6)), final_length, outcome, steps,
