@@ -66,6 +66,11 @@ def test_the_shipped_kernel_is_of_these_sources():
     ``tools/ship_kernels.py`` is run (the old files would never be loaded, so the first map would compile)."""
     assert ship_kernels.current(), "the kernels changed: run tools/ship_kernels.py"
     assert shipped_targets()
+    if (ROOT / ".git").exists():  # and committed: a clone has them too (numba's cache files are ignored elsewhere)
+        tracked = subprocess.run(["git", "-C", str(ROOT), "ls-files", "tetherlib/data/kernels"], capture_output=True,
+                                 text=True, check=True).stdout.split()
+        assert {pathlib.Path(name).name for name in tracked} >= {
+            path.name for path in pathlib.Path(_numba.SHIPPED_KERNELS).iterdir()}, "git add tetherlib/data/kernels"
 
 
 @pytest.mark.slow
