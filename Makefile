@@ -91,9 +91,9 @@ bench: $(STAMP) bytecode
 	$(PY) benchmarks/bench_cold_start.py
 
 ## numba's compiled kernels cached next to their sources; deleting them only frees disk space (the cache is keyed on
-## the kernels' sources: docs/caching.md).
+## the kernels' sources: docs/caching.md). The package's own, tetherlib/data/kernels, stay.
 clean-numba-cache:
-	find tetherlib book/studies -name '*.nbi' -delete -o -name '*.nbc' -delete
+	find tetherlib book/studies \( -name '*.nbi' -o -name '*.nbc' \) -not -path 'tetherlib/data/kernels/*' -delete  # not the shipped kernel
 
 ## The built book, its staging folder, the sweep cache and numba's cache.
 clean: clean-numba-cache
