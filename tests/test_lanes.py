@@ -140,7 +140,7 @@ def test_the_scratch_holds_every_row():
     assert sorted(rows) == list(range(lanes.ROWS))
     floats, counters = lanes.scratch(3)
     assert floats.shape == (3, lanes.ROWS * lanes.LANES) and counters.shape == (3, lanes.COUNTERS, lanes.LANES)
-    for array in (floats, counters):  # each call's scratch in cache lines of its own: no false sharing
+    for array in (floats, counters):  # a cache line's worth of bytes between two calls' scratch: no line shared
         starts = [array[i].ctypes.data for i in range(3)]
-        assert all(start % lanes.CACHE_LINE == 0 and array[i].flags.c_contiguous for i, start in enumerate(starts))
-        assert all(later - start >= array[0].nbytes for start, later in zip(starts, starts[1:]))
+        assert all(array[i].flags.c_contiguous for i in range(3))
+        assert all(later - start >= array[0].nbytes + lanes.CACHE_LINE for start, later in zip(starts, starts[1:]))

@@ -63,24 +63,16 @@ CACHE_LINE = 64
 """Bytes in a cache line of the CPUs this runs on (x86-64, ARM64)."""
 
 
-def _lines_of_their_own(slices, shape, dtype):
-    """An uninitialised array of shape ``(slices, *shape)`` whose items ``[i]`` start on a cache line and share none:
-    each padded to whole lines, the whole aligned, so that threads writing to neighbouring slices' scratch never
-    write to one line (which would bounce it between their cores at every step: false sharing)."""
-    dtype = np.dtype(dtype)
-    size = int(np.prod(shape)) * dtype.itemsize
-    padded = -(-size // CACHE_LINE) * CACHE_LINE
-    raw = np.empty(slices * padded + CACHE_LINE, np.uint8)
-    start = -raw.ctypes.data % CACHE_LINE
-    rows = raw[start:start + slices * padded].reshape(slices, padded)[:, :size]
-    return rows.view(dtype).reshape((slices, *shape))
-
-
 def scratch(slices):
-    """The scratch of ``slices`` calls of :func:`deploy_lanes` at a time: ``(lanes, counters)``, index 0 one per call,
-    each call's in cache lines of its own."""
-    return (_lines_of_their_own(slices, (ROWS * LANES,), np.float64),
-            _lines_of_their_own(slices, (COUNTERS, LANES), np.int64))
+    """The scratch of ``slices`` calls of :func:`deploy_lanes` at a time: ``(lanes, counters)``, index 0 one per call.
+
+    Each call's rows are followed by a cache line's worth of padding, so that no cache line holds two calls' scratch:
+    threads working on neighbouring slices never write to one line (which would bounce it between their cores at
+    every step: false sharing), wherever numpy puts the arrays.
+    """
+    floats = np.empty((slices, ROWS * LANES + CACHE_LINE // 8))[:, :ROWS * LANES]
+    counters = np.empty((slices, COUNTERS + CACHE_LINE // (8 * LANES), LANES), np.int64)[:, :COUNTERS]
+    return floats, counters
 
 
 @kernel(STATE(LANE_FLOATS, int64, int64))
