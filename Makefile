@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 export TETHERLIB_CACHE_DIR ?= $(CURDIR)/.cache/tetherlib
 
-.PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab lab-refresh bytecode
+.PHONY: test test-quick book bench clean clean-numba-cache browser-deps lab lab-refresh bytecode package-data
 
 ## The venv from requirements.txt, installed by uv (pinned below, put into the venv by pip), which fetches and
 ## unpacks the requirements in parallel, several times faster than pip; pip is the fallback when uv fails. One line
@@ -89,6 +89,12 @@ bench: $(STAMP) bytecode
 	$(PY) benchmarks/bench_deployment.py
 	$(PY) benchmarks/bench_distributed.py
 	$(PY) benchmarks/bench_cold_start.py
+
+## After an edit to tetherlib/core/*.py: the package data made from the kernels, rebuilt (the first map's compiled
+## kernel, tetherlib/data/kernels, and the explorer's background map; tests fail until both are current).
+package-data: $(STAMP)
+	$(PY) tools/ship_kernels.py
+	$(PY) tools/explorer_background.py
 
 ## numba's compiled kernels cached next to their sources; deleting them only frees disk space (the cache is keyed on
 ## the kernels' sources: docs/caching.md). The package's own, tetherlib/data/kernels, stay.

@@ -44,11 +44,15 @@ def current():
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="exit 1 unless the shipped files are current")
+    parser.add_argument("--force", action="store_true", help="compile and ship even if the shipped files are current")
     args = parser.parse_args()
     if args.check:
         if not current():
             raise SystemExit(f"{SHIPPED.relative_to(ROOT)} is not of these sources: run tools/ship_kernels.py")
         print(f"{SHIPPED.relative_to(ROOT)}: current ({shipped_name_part()})")
+        return
+    if current() and not args.force:  # a compilation's bytes differ from run to run: no churn in git
+        print(f"{SHIPPED.relative_to(ROOT)}: already of these sources ({shipped_name_part()}); --force to rebuild")
         return
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, TETHERLIB_SHIPPED_KERNELS="0", PYTHONPATH=str(ROOT))
