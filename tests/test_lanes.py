@@ -1,7 +1,7 @@
 """The lane kernel (:mod:`tetherlib.core.lanes`): every lane gives the scalar stepper's bits, whatever its neighbours do.
 
 The truth is :func:`tetherlib.core.stepper.deploy`, the generic scalar kernel (the model chosen at run time), one
-trajectory per call; the lane kernel runs the same trajectories four at a time, in SIMD lanes, each lane finishing
+trajectory per call; the lane kernel runs the same trajectories eight at a time, in SIMD lanes, each lane finishing
 when its trajectory does and taking the next.  Every result must be equal byte for byte (``tobytes``: NaNs of failed
 runs and signed zeros included).
 """
@@ -120,11 +120,11 @@ def test_slices_on_threads_in_lanes_give_the_scalar_bits(monkeypatch, threads):
 
 
 def test_a_masked_lane_changes_nothing_in_the_others():
-    """The same trajectory gives the same bytes alone (three lanes masked) and among others, in any lane."""
+    """The same trajectory gives the same bytes alone (the other lanes masked) and among others, in any lane."""
     model = MODELS["exact"]
-    trajectories = random_batch(11, 9)
+    trajectories = random_batch(11, 2 * lanes.LANES + 3)
     together = in_lanes(trajectories, model, 1e-6, 1e-9, 100_000, 0)
-    for k in (0, 4, 8):
+    for k in (0, lanes.LANES // 2, lanes.LANES, 2 * lanes.LANES + 2):
         alone = tuple(np.asarray(a)[[k]] for a in trajectories[3:])
         one = in_lanes(trajectories[:3] + alone, model, 1e-6, 1e-9, 100_000, 0)
         assert_same_bytes(one, tuple(result[[k]] for result in together))
@@ -133,7 +133,8 @@ def test_a_masked_lane_changes_nothing_in_the_others():
 def test_the_scratch_holds_every_row():
     """Every row offset of :mod:`~tetherlib.core.lanes` is a distinct row inside the scratch of one call."""
     vectors = (lanes.Y, lanes.K1, lanes.Y_NEW, lanes.K3, lanes.K4, lanes.K5, lanes.K6, lanes.K7)
-    singles = (lanes.T, lanes.H, lanes.TENSION, lanes.DRAG, lanes.ERROR, lanes.FINITE, lanes.SEARCH)
+    singles = (lanes.T, lanes.H, lanes.TENSION, lanes.DRAG, lanes.ERROR, lanes.FINITE, lanes.SEARCH, lanes.POWER,
+               lanes.VOUCHED)
     rows = [offset // lanes.LANES + i for offset in vectors for i in range(6)]
     rows += [offset // lanes.LANES for offset in singles]
     assert all(offset % lanes.LANES == 0 for offset in vectors + singles)

@@ -195,7 +195,7 @@ def active_library(context):
     return context.active_code_library
 
 
-def compile_into(context, library, py_func, signature):
+def compile_into(context, library, py_func, signature, always_inline=False):
     """Type and lower ``py_func`` with ``signature`` into ``library``; its function descriptor.
 
     No CPython or C-callback wrapper; reference counting of arrays and the error model as in the calling kernel's
@@ -205,7 +205,8 @@ def compile_into(context, library, py_func, signature):
     optimising); the module passes over the linked whole still run, so LLVM optimises the kernel once, with its
     caller.  Where :data:`FULL_PASSES_ONLY` and the caller counts no references (the lane kernel), those module
     passes are numba's full ones alone (:func:`_full_passes_only`).  The kernel's function is made
-    ``linkonce_odr`` (:func:`_link_once`).  Optimisation changes no floating-point operation (numba asks for no
+    ``linkonce_odr`` (:func:`_link_once`), and with ``always_inline`` LLVM's ``alwaysinline``: LLVM inlines it at every
+    call, so that a loop over lanes that calls it is straight code, which it vectorises.  Optimisation changes no floating-point operation (numba asks for no
     fast math), so the bits are those of an ``@njit`` function; on the first default map the three take about a
     quarter of LLVM's time off (0.93 → 0.70 s of CPU, the fastest of five runs each).
     """
@@ -225,14 +226,15 @@ def compile_into(context, library, py_func, signature):
     else:  # as compile_internal does, with the kernel pipeline
         fndesc = KERNEL_COMPILER(context.typing_context, context, library, signature.args, signature.return_type,
                                  flags, {}).compile_extra(py_func).fndesc
-    _link_once(library, fndesc.mangled_name)
+    _link_once(library, fndesc.mangled_name, always_inline)
     return fndesc
 
 
-def _link_once(library, name):
+def _link_once(library, name, always_inline=False):
     """Make the function ``name`` just compiled into ``library`` ``linkonce_odr``: its callers in the library (the
     only ones: each library compiles its own kernels) have it inlined or call it, and LLVM need neither optimise
-    nor emit a copy of its own that nothing calls.  Where numba's library is not as expected, nothing is changed."""
+    nor emit a copy of its own that nothing calls; with ``always_inline``, ``alwaysinline`` too.  Where numba's
+    library is not as expected, nothing is changed."""
     module = getattr(library, "_final_module", None)
     try:
         function = module.get_function(name)
@@ -240,6 +242,8 @@ def _link_once(library, name):
         return
     if not function.is_declaration and function.linkage == ll.Linkage.external:
         function.linkage = ll.Linkage.linkonce_odr
+        if always_inline:
+            function.add_function_attribute("alwaysinline")
 
 
 def _full_passes_only(library):

@@ -101,7 +101,8 @@ def _for_model(function, model, built):
                 replacements[name] = rebuilt
         built[function] = function
         if replacements:
-            built[function] = make_kernel(_rebuild_for(python, replacements, model), function.signature)
+            built[function] = make_kernel(_rebuild_for(python, replacements, model), function.signature,
+                                          getattr(function, "always_inline", False))
     return built[function]
 
 

@@ -50,10 +50,11 @@ STATES = types.Array(types.float64, 2, "C")
 class Kernel:
     """A kernel function with numba signature ``signature`` (see the module's docstring)."""
 
-    def __init__(self, py_func, signature):
+    def __init__(self, py_func, signature, always_inline=False):
         functools.update_wrapper(self, py_func)
         self.py_func = py_func
         self.signature = signature
+        self.always_inline = always_inline
         self._dispatcher = None
         self._lock = threading.Lock()
         self._compiled = weakref.WeakKeyDictionary()  # code library → the compiled function
@@ -64,7 +65,8 @@ class Kernel:
         library = _numba.active_library(context)
         function = self._compiled.get(library)
         if function is None:
-            function = self._compiled[library] = _numba.compile_into(context, library, self.py_func, self.signature)
+            function = self._compiled[library] = _numba.compile_into(context, library, self.py_func, self.signature,
+                                                                     self.always_inline)
         return _numba.call(context, builder, function, signature, args)
 
     @property
@@ -217,20 +219,24 @@ def digest_file(path):
         return ""
 
 
-def kernel(signature):
+def kernel(signature, always_inline=False):
     """Decorator: the function as a :class:`Kernel` of numba signature ``signature``.
+
+    With ``always_inline``, LLVM inlines it at every call from compiled code (``alwaysinline``), whatever its size: a
+    loop over the lanes that calls it becomes straight code, which LLVM vectorises, without numba typing and lowering
+    its body again at every call as ``njit(inline="always")`` would (:func:`tetherlib.core.fifth_root.power_of_error`).
 
     Where numba's internals are not as :mod:`~tetherlib.core._numba` expects (``_numba.INLINE`` is False), the
     function is compiled as an ordinary ``@njit`` function of that signature instead (at once; callers link it
     in): same bits, slower first compile.  :func:`is_kernel` tells either kind.
     """
-    return lambda function: make_kernel(function, signature)
+    return lambda function: make_kernel(function, signature, always_inline)
 
 
-def make_kernel(py_func, signature):
+def make_kernel(py_func, signature, always_inline=False):
     """A :class:`Kernel` of ``py_func`` and ``signature``, or its plain ``@njit`` stand-in (see :func:`kernel`)."""
     if _numba.INLINE:
-        return Kernel(py_func, signature)
+        return Kernel(py_func, signature, always_inline)
     dispatcher = cached_njit(py_func, signature)
     dispatcher.signature = signature
     dispatcher.source_function = py_func

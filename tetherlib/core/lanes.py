@@ -5,11 +5,14 @@ of them in flight in a structure of arrays, ``lanes[row + j]`` (row: a component
 controller; ``j``: the lane), and takes every lane through one step attempt at a time:
 
 * the step attempt itself -- six stage evaluations of the right-hand side, the stage sums, the solution, the
-  error estimate and its norm, :func:`~tetherlib.core.stepper._attempt` -- for all lanes at once
-  (:func:`_attempt_lanes`): the same scalar code for each lane, written out for the lanes side by side in
-  straight code, which LLVM's SLP vectoriser packs into one vector instruction per operation (4 float64 lanes on
-  AVX2: ``vmulpd``, ``vaddpd``, ``vdivpd``, ``vsqrtpd`` on ``ymm`` registers);
-* the rest, one lane at a time: the step-size controller (its ``pow``), the step limit and underflow checks,
+  error estimate and its norm, :func:`~tetherlib.core.stepper._attempt` -- for all lanes at once: the same scalar
+  code for each lane in a loop over the lanes without a branch, which LLVM's loop vectoriser turns into one vector
+  instruction per operation for four lanes (float64 on AVX2: ``vmulpd``, ``vaddpd``, ``vdivpd``, ``vsqrtpd`` on
+  ``ymm`` registers), two of them for the :data:`LANES`;
+* the controller's power of every lane's error norm, ``error_norm ** -0.2``, in vector arithmetic too
+  (:func:`~tetherlib.core.fifth_root.power_of_error`, libm's ``pow`` to the bit where it vouches for its value;
+  the lane calls ``pow`` where it does not);
+* the rest, one lane at a time: the step-size controller, the step limit and underflow checks,
   the event search on an accepted step (:func:`~tetherlib.core.stepper._step_event`), a finished trajectory's
   results, and the start of the slice's next trajectory in the lane that finished (:func:`_refill`).  A lane
   with no trajectory left is masked: its column is still computed, and its results are never read.
@@ -17,8 +20,10 @@ controller; ``j``: the lane), and takes every lane through one step attempt at a
 Every lane does exactly the operations of the scalar stepper :func:`~tetherlib.core.stepper.deploy`, in the
 same order, from the same kernels (``_start``, ``_attempt``, ``_shrunk_step``, ``_grown_step``,
 ``_step_event``): numba asks LLVM for no fast math, so it contracts nothing into FMA and reorders nothing, and a
-packed IEEE operation gives each lane the bits of the scalar one.  Final lengths, outcomes, step counts, event
-times and end states are therefore the scalar kernel's bit for bit (``tests/test_lanes.py``).
+packed IEEE operation gives each lane the bits of the scalar one.  The controller's power is the one operation
+computed otherwise, to the bits of libm's ``pow`` wherever that errs by at most 0.54 ulp, as glibc's does (since
+2.28; :mod:`~tetherlib.core.fifth_root`).  Final lengths, outcomes, step counts, event times and end states are
+therefore the scalar kernel's bit for bit (``tests/test_lanes.py``).
 
 :func:`deploy_lanes` has the arguments of :func:`tetherlib.core.batch.deploy_range` and two more, its scratch
 (``lanes``, ``counters``: :func:`scratch`); :mod:`~tetherlib.core.batch` compiles it once per model, the model's
@@ -31,11 +36,13 @@ from numba.types import Array, boolean, float64, int8, int64, none
 
 from .equations import ECCENTRIC, ECCENTRIC_EXACT, MASSIVE, SPHERICAL
 from .kernel import FLOATS, STATE, STATES, kernel
-from .stepper import (ATTEMPT, FAILED, ORBIT_ARGS, _attempt, _event_suspected, _grown_step, _shrunk_step, _start, _step_event,
-                      _step_underflows, cartesian_from_spherical)
+from .fifth_root import power_of_error
+from .stepper import (ATTEMPT, FAILED, ORBIT_ARGS, _attempt, _event_suspected, _grown_step, _power, _shrunk_step, _start,
+                      _step_event, _step_underflows, cartesian_from_spherical)
 
-LANES = 4
-"""Trajectories in flight together: the float64 lanes of an AVX2 vector register (256 bits)."""
+LANES = 8
+"""Trajectories in flight together: the float64 lanes of two AVX2 vector registers (256 bits each).  Eight rather
+than four, with the controller's power in vector arithmetic: a map takes about 4 % less CPU (``docs/lanes.md``)."""
 
 # ``lanes`` (float64, ROWS × LANES values) holds rows of LANES values, one per lane, ``lanes[row + j]`` for lane
 # ``j``; a 6-vector takes six rows, component i at ``row + i * LANES``.  The rows' offsets (row number × LANES) are
@@ -45,7 +52,10 @@ Y, K1, T, H, TENSION, DRAG = (LANES * row for row in (0, 6, 12, 13, 14, 15))
 Y_NEW, K3, K4, K5, K6, K7, ERROR, FINITE, SEARCH = (LANES * row for row in (16, 22, 28, 34, 40, 46, 52, 53, 54))
 """What the last attempt gave (:data:`~tetherlib.core.stepper.ATTEMPT`; FINITE is 1.0 or 0.0) and whether the step,
 if accepted, is to be searched for an event (1.0 or 0.0, :func:`~tetherlib.core.stepper._event_suspected`)."""
-ROWS = 55
+POWER, VOUCHED = (LANES * row for row in (55, 56))
+"""The controller's power of the error norm and whether it is vouched for (1.0 or 0.0; else the lane calls
+:func:`~tetherlib.core.stepper._power`): :func:`~tetherlib.core.fifth_root.power_of_error`."""
+ROWS = 57
 # The rows of ``counters`` (int64, shape (COUNTERS, LANES)).
 TASK, ACCEPTED, ATTEMPTS, REJECTED = 0, 1, 2, 3
 """The lane's trajectory (−1: none, the lane is masked), its accepted steps and attempts, whether the last was
@@ -211,12 +221,15 @@ length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks
             _put_attempt(lanes, j, cartesian, event_checks, _attempt(_column(lanes, Y, j), _column(lanes, K1, j), lanes[T + j], lanes[H + j],
                                             lanes[TENSION + j], lanes[DRAG + j], rtol, atol, model, length_ratio,
                                             mass_fraction, tether_mass, eccentricity, anomaly))
+        for j in range(LANES):  # the controller's powers of the error norms: vector code too
+            lanes[POWER + j], lanes[VOUCHED + j] = power_of_error(lanes[ERROR + j])
         for j in range(LANES):
             if counters[TASK, j] < 0:
                 continue
             h, error_norm, finite = lanes[H + j], lanes[ERROR + j], lanes[FINITE + j] != 0.0
+            power = lanes[POWER + j] if lanes[VOUCHED + j] != 0.0 else _power(error_norm)
             if not finite or error_norm >= 1.0:
-                lanes[H + j] = _shrunk_step(h, error_norm, finite)
+                lanes[H + j] = _shrunk_step(h, power, finite)
                 counters[REJECTED, j] = 1
                 continue
             counters[ACCEPTED, j] += 1
@@ -232,5 +245,5 @@ length_ratio, mass_fraction, tether_mass, eccentricity, anomaly, event_checks
             lanes[T + j] += h
             _put_column(lanes, Y, j, _column(lanes, Y_NEW, j))
             _put_column(lanes, K1, j, _column(lanes, K7, j))
-            lanes[H + j] = _grown_step(h, error_norm, counters[REJECTED, j] != 0)
+            lanes[H + j] = _grown_step(h, error_norm, power, counters[REJECTED, j] != 0)
             counters[REJECTED, j] = 0

@@ -393,21 +393,31 @@ def _attempt(y, k1, t, h, tension, drag, rtol, atol, model, length_ratio, mass_f
     return y_new, k3, k4, k5, k6, k7, error_norm, math.isfinite(error_norm) and _all_finite(y_new, k7)
 
 
+@kernel(float64(float64))
+def _power(error_norm):
+    """``error_norm ** ERROR_EXPONENT``, the controller's power (libm's ``pow``; +∞ for 0, as C's ``pow``, where
+    numba's default error model would raise).  The lane kernel computes most of these in vector arithmetic,
+    :func:`tetherlib.core.fifth_root.power_of_error`, the same bits."""
+    return error_norm**ERROR_EXPONENT if error_norm != 0.0 else math.inf
+
+
 @kernel(float64(float64, float64, boolean))
-def _shrunk_step(h, error_norm, finite):
-    """The step size after a rejected attempt (error norm ≥ 1, or something not finite)."""
+def _shrunk_step(h, power, finite):
+    """The step size after a rejected attempt (error norm ≥ 1, or something not finite), ``power`` = :func:`_power`
+    of its error norm (not read where the attempt is not finite)."""
     if not finite:
         return h * MIN_FACTOR
-    return h * _max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+    return h * _max(MIN_FACTOR, SAFETY * power)
 
 
-@kernel(float64(float64, float64, boolean))
-def _grown_step(h, error_norm, rejected_last):
-    """The next step size after an accepted step (``max_step`` not yet applied): SciPy's controller."""
+@kernel(float64(float64, float64, float64, boolean))
+def _grown_step(h, error_norm, power, rejected_last):
+    """The next step size after an accepted step (``max_step`` not yet applied): SciPy's controller; ``power`` =
+    :func:`_power` of ``error_norm``."""
     if error_norm == 0.0:
         factor = MAX_FACTOR
     else:
-        factor = _min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+        factor = _min(MAX_FACTOR, SAFETY * power)
     if rejected_last:
         factor = _min(1.0, factor)
     return h * factor
@@ -542,8 +552,9 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         y_new, k3, k4, k5, k6, k7, error_norm, finite = _attempt(y, k1, t, h, tension, drag, rtol, atol, model,
                                                                  length_ratio, mass_fraction, tether_mass,
                                                                  eccentricity, anomaly)
+        power = _power(error_norm)
         if not finite or error_norm >= 1.0:
-            h = _shrunk_step(h, error_norm, finite)
+            h = _shrunk_step(h, power, finite)
             rejected_last = True
             continue
         accepted += 1
@@ -559,7 +570,7 @@ def deploy(lp0, tension, drag, pitch, roll, initial_length, rtol, atol, max_step
         y = y_new
         k1 = k7
         recorded = _record(times_out, states_out, recorded, t, y)
-        h = _min(_grown_step(h, error_norm, rejected_last), max_step)
+        h = _min(_grown_step(h, error_norm, power, rejected_last), max_step)
         rejected_last = False
     return math.nan, FAILED, accepted, t, recorded, (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
 
