@@ -378,6 +378,9 @@ def savez(*arguments, **keywords):  # Ctrl-C lands inside the third chunk's writ
 
 
 if __name__ == "__main__":
+    # Python's own Ctrl-C handler, as in a terminal: a process started in the background by a shell without job
+    # control (nohup, `cmd &` in a script) inherits SIGINT ignored, and Python then installs none.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     numpy.savez = savez
     sys.exit(main(sys.argv[1:]))
 """
